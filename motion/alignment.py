@@ -1,0 +1,134 @@
+"""Planning the corrective alignment: feasibility, 20-seed IK, kept-in-place path, TOPP-RA.
+
+The TCP G must stay (within millimetres) where it is while the gripper turns: the paper's straight
+joint-space line swings the object by ~3 cm median / ~19 cm p95 on this TIAGo, so the default path
+runs IK along the geodesic orientation interpolation, each waypoint seeded by the previous one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import numpy as np
+
+from motion import ik
+from motion.errors import IKNotConvergedError, InfeasibleTargetError
+from motion.kinematics import RobotModel
+from motion.rotation import Z, corrective_rotation, rotation_to_axis_angle, slerp
+from motion.trajectory import JointTrajectory, time_parameterise
+
+PathKind = Literal["kept_in_place", "joint_line"]
+
+
+def check_object_below_wrist(R_WG_target: np.ndarray, min_drop: float = 0.0, tcp_distance: float = 0.2) -> None:
+    """The paper's placing constraint: after reorientation G (where the object is held) must be
+    lower than the wrist. With a rigid grasp G = wrist + d z_G, so the test is z_G . z_W <
+    -min_drop / d: it depends on the target orientation alone. Raises InfeasibleTargetError."""
+    elev = float(np.asarray(R_WG_target)[:, 2] @ Z)
+    if elev * tcp_distance > -min_drop:
+        raise InfeasibleTargetError(
+            f"after alignment the gripper would point {np.degrees(np.arcsin(np.clip(elev, -1, 1))):.1f} deg"
+            f" above horizontal, lifting the object above the wrist (needs {min_drop * 1000:.0f} mm below)"
+        )
+
+
+@dataclass(frozen=True)
+class AlignmentOptions:
+    """Planner settings. ``waypoint_step`` is the orientation step between path waypoints (rad)."""
+
+    n_seeds: int = 20
+    lock_torso: bool = True  # the torso is the descent axis; TIAGo's own placing code locks it
+    waypoint_step: float = np.radians(5.0)
+    min_waypoints: int = 5
+    path: PathKind = "kept_in_place"
+    min_drop: float = 0.0  # m, how far G must be below the wrist after alignment
+    velocity_scale: float | None = None  # default: the model's (tiago_limits.yaml)
+    acceleration_scale: float = 1.0
+    dt: float = 0.001
+    ik: ik.IKOptions = field(default_factory=ik.IKOptions)
+
+    def ik_options(self) -> ik.IKOptions:
+        if not self.lock_torso:
+            return self.ik
+        return replace(self.ik, locked=tuple(sorted({*self.ik.locked, 0})))
+
+
+@dataclass(frozen=True)
+class AlignmentPlan:
+    R_GG: np.ndarray  # corrective rotation R^G_G'
+    angle: float  # rad
+    q_goal: np.ndarray
+    waypoints: np.ndarray  # (M, nq)
+    trajectory: JointTrajectory
+    path_kind: PathKind
+    converged_seeds: int
+
+
+def kept_in_place_path(
+    model: RobotModel, q0: np.ndarray, R_target: np.ndarray, q_goal: np.ndarray, opts: AlignmentOptions
+) -> np.ndarray:
+    """Waypoints whose TCP stays at its start position while the orientation follows the geodesic
+    from the start to ``R_target``; the posture bias moves from q0 towards ``q_goal``."""
+    T0 = model.tcp_pose(q0)
+    R0, p0 = T0[:3, :3], T0[:3, 3]
+    _, angle = rotation_to_axis_angle(R0.T @ R_target)
+    m = max(opts.min_waypoints, int(np.ceil(angle / opts.waypoint_step)))
+    iko = opts.ik_options()
+    wps = [np.asarray(q0, dtype=float)]
+    q = wps[0]
+    for k in range(1, m + 1):
+        s = k / m
+        r = ik.solve(model, q, slerp(R0, R_target, s), p0, (1 - s) * q0 + s * q_goal, iko)
+        if not r.converged(iko):
+            raise IKNotConvergedError(f"kept-in-place path: waypoint {k}/{m} did not converge", r.error)
+        q = r.q
+        wps.append(q)
+    return np.array(wps)
+
+
+def plan_alignment(
+    model: RobotModel,
+    q_current: np.ndarray,
+    z_p_G: np.ndarray,
+    options: AlignmentOptions = AlignmentOptions(),
+    placing_configurations: Sequence[np.ndarray] = (),
+) -> AlignmentPlan:
+    """Everything between an estimate and a trajectory: R^G_G' from the placing normal z_p^G,
+    feasibility check, multi-seed IK (TCP kept in place), path, TOPP-RA timing.
+    Raises InfeasibleTargetError, IKNotConvergedError, ParameterisationError, LimitsViolatedError."""
+    q_current = np.asarray(q_current, dtype=float)
+    if not model.limits.within(q_current, tol=1e-6):
+        raise ValueError("current configuration is outside the joint limits")
+    T = model.tcp_pose(q_current)
+    R_WG, p = T[:3, :3], T[:3, 3]
+    R_GG = corrective_rotation(z_p_G, R_WG)
+    _, angle = rotation_to_axis_angle(R_GG)
+    R_target = R_WG @ R_GG
+    d = float(np.linalg.norm(p - model.wrist_pose(q_current)[:3, 3]))
+    check_object_below_wrist(R_target, options.min_drop, d)
+    seeds = ik.default_seeds(model, q_current, options.n_seeds, placing_configurations)
+    multi = ik.solve_multi_seed(model, q_current, R_target, p, seeds, options.ik_options())
+    q_goal = multi.best.q
+    kind: PathKind = options.path
+    if kind == "kept_in_place":
+        try:
+            wps = kept_in_place_path(model, q_current, R_target, q_goal, options)
+            q_goal = wps[-1]
+        except IKNotConvergedError:
+            kind = "joint_line"  # fallback: the paper's straight joint path to the chosen solution
+    if kind == "joint_line":
+        wps = np.linspace(q_current, q_goal, 10)
+    vs = model.velocity_scale if options.velocity_scale is None else options.velocity_scale
+    limits = model.limits.scaled(vs, options.acceleration_scale)
+    traj = time_parameterise(wps, limits, dt=options.dt)
+    return AlignmentPlan(R_GG, angle, q_goal, wps, traj, kind, len(multi.converged))
+
+
+def tcp_drift(model: RobotModel, trajectory: JointTrajectory, stride: int = 10) -> float:
+    """Largest distance (m) of the TCP from its start position along a trajectory."""
+    p0 = model.tcp_pose(trajectory.positions[0])[:3, 3]
+    return max(
+        float(np.linalg.norm(model.tcp_pose(q)[:3, 3] - p0)) for q in trajectory.positions[::stride]
+    )

@@ -1,0 +1,89 @@
+"""Rotation helpers and the paper's corrective rotation (Sec. III-C).
+
+All rotation matrices are 3x3 proper rotations; ``R_AB`` maps vectors in B to A.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+Z = np.array([0.0, 0.0, 1.0])
+
+
+def _unit(v: np.ndarray, name: str) -> np.ndarray:
+    v = np.asarray(v, dtype=float).reshape(3)
+    n = float(np.linalg.norm(v))
+    if not np.isfinite(n) or n < 1e-9:
+        raise ValueError(f"{name} must be a finite non-zero 3-vector, got {v}")
+    return v / n
+
+
+def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rotation matrix of ``angle`` (rad) about ``axis`` (Rodrigues)."""
+    a = _unit(axis, "axis")
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+def rotation_to_axis_angle(R: np.ndarray) -> tuple[np.ndarray, float]:
+    """Inverse of :func:`axis_angle`; angle in [0, pi]. Identity gives axis +z, angle 0."""
+    R = np.asarray(R, dtype=float)
+    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    angle = float(np.arccos(c))
+    if angle < 1e-9:
+        return Z.copy(), 0.0
+    if np.pi - angle < 1e-6:
+        # axis from the symmetric part: R = 2 a a^T - I
+        M = (R + np.eye(3)) / 2.0
+        i = int(np.argmax(np.diag(M)))
+        a = M[:, i] / np.sqrt(max(M[i, i], 1e-12))
+        return a / np.linalg.norm(a), angle
+    a = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * np.sin(angle))
+    return a / np.linalg.norm(a), angle
+
+
+def slerp(R0: np.ndarray, R1: np.ndarray, s: float) -> np.ndarray:
+    """Geodesic interpolation between rotations, s in [0, 1]."""
+    axis, angle = rotation_to_axis_angle(R0.T @ R1)
+    return R0 @ axis_angle(axis, s * angle)
+
+
+def is_rotation(R: np.ndarray, tol: float = 1e-6) -> bool:
+    """True for a finite 3x3 proper rotation matrix."""
+    R = np.asarray(R)
+    return (
+        R.shape == (3, 3)
+        and bool(np.all(np.isfinite(R)))
+        and np.allclose(R.T @ R, np.eye(3), atol=tol)
+        and abs(np.linalg.det(R) - 1.0) < tol
+    )
+
+
+def corrective_rotation(z_p_G: np.ndarray, R_WG: np.ndarray) -> np.ndarray:
+    """R^G_G': the rotation of the gripper that makes the placing normal meet the table normal.
+
+    z_p_G: the object's placing normal in G (R^G_O' z). R_WG: the gripper orientation in W.
+    Following the paper, z_s^G = R^G_W z, axis a = z_p^G x z_s^G, angle = arccos(z_p^G . z_s^G),
+    and the new gripper orientation is R^W_G' = R^W_G R^G_G', for which R^W_G' z_p^G = +z_W.
+    Parallel vectors give the identity. Antiparallel vectors (object upside down) have no unique
+    axis: we turn about the gripper axis most orthogonal to z_p^G (documented choice, stable).
+    """
+    zp = _unit(z_p_G, "z_p_G")
+    R_WG = np.asarray(R_WG, dtype=float)
+    zs = R_WG.T @ Z
+    c = float(np.clip(zp @ zs, -1.0, 1.0))
+    axis = np.cross(zp, zs)
+    s = float(np.linalg.norm(axis))
+    if s < 1e-9:
+        if c > 0.0:
+            return np.eye(3)
+        e = np.eye(3)[int(np.argmin(np.abs(zp)))]
+        axis = np.cross(zp, e)
+        return axis_angle(axis, np.pi)
+    return axis_angle(axis, float(np.arctan2(s, c)))
+
+
+def angular_error(R_WG: np.ndarray, R_GO: np.ndarray, z_gt_W: np.ndarray) -> float:
+    """The paper's metric: arccos(clip((R^W_G R^G_O' z) . z_gt, -1, 1)) in rad."""
+    z_est = np.asarray(R_WG) @ np.asarray(R_GO) @ Z
+    return float(np.arccos(np.clip(z_est @ _unit(z_gt_W, "z_gt_W"), -1.0, 1.0)))
