@@ -62,16 +62,13 @@ def cartesian_descent(
     n = max(2, int(np.ceil(distance / step)))
     lim = model.limits
     wps = [q]
-    opts = ik.IKOptions()
+    opts = ik.IKOptions(locked=(TORSO,) if lock_torso else ())
     for k in range(1, n + 1):
         p = T0[:3, 3] - np.array([0, 0, distance * k / n])
         r = ik.solve(model, wps[-1], T0[:3, :3], p, wps[-1], opts)
-        if r.error > opts.orientation_tol + opts.position_tol:
+        if not r.converged(opts):
             raise IKNotConvergedError(f"Cartesian descent: waypoint {k}/{n}", r.error)
-        qk = r.q
-        if lock_torso and abs(qk[TORSO] - q[TORSO]) > 1e-6:
-            qk[TORSO] = q[TORSO]
-        wps.append(qk)
+        wps.append(r.q)
     wps = np.array(wps)
     # scale velocity limits so that joint speeds correspond to <= speed at the TCP
     dq_per_m = np.abs(np.diff(wps, axis=0)).max(0) / (distance / n)

@@ -33,7 +33,7 @@ class IKOptions:
     gain: float = 1.0
     posture_gain: float = 0.05
     max_step: float = 0.3
-    limit_margin: float = 0.03
+    limit_margin: float = 0.02
     locked: tuple[int, ...] = ()
 
 

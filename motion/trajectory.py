@@ -91,6 +91,9 @@ def time_parameterise(
     wp = wp[keep]
     if len(wp) < 2:
         return hold(limits.names, wp[0], dt)
+    if np.abs(wp - wp[0]).max() < 5e-3:
+        # TOPP-RA's grid becomes degenerate on tiny paths: a straight trapezoid move is exact enough
+        return _short_move(wp[0], wp[-1], limits, safety, dt)
     if len(wp) == 2:
         wp = np.vstack([wp[0], (wp[0] + wp[1]) / 2, wp[1]])
     ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(wp, axis=0), axis=1))])
@@ -121,6 +124,16 @@ def time_parameterise(
     out = JointTrajectory(limits.names, ts, traj(ts), traj(ts, 1), traj(ts, 2))
     out.check_limits(limits)
     return out
+
+
+def _short_move(q0: np.ndarray, q1: np.ndarray, limits: JointLimits, safety: float, dt: float) -> JointTrajectory:
+    """Trapezoid along the straight joint line with the path speed/acceleration that keeps every
+    joint within its (scaled) limits."""
+    u = np.abs(q1 - q0) / max(float(np.linalg.norm(q1 - q0)), 1e-12)
+    with np.errstate(divide="ignore"):
+        v = float(np.min(np.where(u > 0, safety * limits.velocity / u, np.inf)))
+        a = float(np.min(np.where(u > 0, safety * limits.acceleration / u, np.inf)))
+    return trapezoid(limits.names, q0, q1, v, a, dt)
 
 
 def trapezoid(

@@ -195,6 +195,10 @@ class SensorModel:
         self._kernel = _gauss_kernel(config.blur_sigma) if config.blur_sigma > 0 else None
         self._noise = np.random.default_rng(seed + 1)
 
+    def reseed_noise(self, seed: int) -> None:
+        """Restart the read-noise stream (gains and dead taxels stay), for reproducible episodes."""
+        self._noise = np.random.default_rng(seed)
+
     def read(self, forces: np.ndarray) -> np.ndarray:
         """forces (2, 16, 16) in N -> float32 readings in [0, 1]."""
         c = self.config

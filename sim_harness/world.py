@@ -10,7 +10,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+
+from sim_harness.quiet import c_stdout_to_stderr
+
+with c_stdout_to_stderr():
+    import pybullet as p
 
 from motion.description import (
     ARM_JOINTS,
@@ -92,9 +96,11 @@ class SimWorld:
         p.setTimeStep(config.time_step, physicsClientId=c)
         p.setPhysicsEngineParameter(numSolverIterations=config.solver_iterations, physicsClientId=c)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
-        self.robot = p.loadURDF(
-            str(tiago_myrmex_urdf()), useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c
-        )
+        with c_stdout_to_stderr(discard=True):  # TIAGo's antenna links warn about inertia
+            self.robot = p.loadURDF(
+                str(tiago_myrmex_urdf()), useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
+                physicsClientId=c,
+            )
         self.joint_index: dict[str, int] = {}
         self.link_index: dict[str, int] = {}
         for j in range(p.getNumJoints(self.robot, physicsClientId=c)):

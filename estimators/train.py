@@ -1,0 +1,156 @@
+"""Training with the paper's protocol (Sec. V-A): random 80/20 split (stored seed), Adam lr 1e-3,
+batch 48, 40 epochs; the held-out set is evaluated after every batch and the weights are kept
+whenever the mean of the last 10 evaluations reaches a new low (that mean is Table I's figure).
+
+Input: any mapping with arrays tactile (N, 2, 16, 16), wrench (N, 6), R_WG (N, 3, 3), z_gt (N, 3)
+(a ``sim_harness`` dataset provides them). Optional augmentation (``augment=True``) applies the
+sensor model's nuisances on the fly: per-taxel gain spread, read noise and a global gain change.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections import deque
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+
+from estimators.network import VARIANTS, PlacingNet, angular_loss
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    variant: str = "tactile"
+    epochs: int = 40
+    batch_size: int = 48
+    lr: float = 1e-3
+    test_fraction: float = 0.2
+    seed: int = 0
+    stride: int = 2  # the authors' choice; measured: stride 2 beats 1 on our data (0.0138 vs 0.0157 rad) and trains 5x faster
+    window: int = 10
+    augment: bool = False
+    threads: int = 2
+
+
+@dataclass
+class TrainResult:
+    net: PlacingNet
+    best_test_loss: float  # rad, min over running means of `window` test evaluations
+    final_test_loss: float  # rad, of the kept weights on the whole held-out set
+    history: dict  # per batch: train loss; per evaluation: test loss, running mean
+    split: dict
+    config: TrainConfig
+    wall_time_s: float
+
+    def metrics(self) -> dict:
+        return {
+            "best_test_loss_running_mean": self.best_test_loss,
+            "test_loss_of_kept_weights": self.final_test_loss,
+            "epochs": self.config.epochs,
+            "wall_time_s": round(self.wall_time_s, 1),
+            "n_train": len(self.split["train"]),
+            "n_test": len(self.split["test"]),
+        }
+
+
+def _tensors(data: Mapping[str, np.ndarray], idx: np.ndarray) -> tuple[torch.Tensor, ...]:
+    return (
+        torch.as_tensor(np.asarray(data["tactile"])[idx], dtype=torch.float32),
+        torch.as_tensor(np.asarray(data["wrench"])[idx], dtype=torch.float32),
+        torch.as_tensor(np.asarray(data["R_WG"])[idx], dtype=torch.float32),
+        torch.as_tensor(np.asarray(data["z_gt"])[idx], dtype=torch.float32),
+    )
+
+
+def _augment(t: torch.Tensor, g: torch.Generator) -> torch.Tensor:
+    gain = 1.0 + 0.08 * torch.randn(t.shape, generator=g)
+    scale = torch.empty(t.shape[0], 1, 1, 1).uniform_(0.8, 1.25, generator=g)
+    noise = 0.004 * torch.randn(t.shape, generator=g)
+    return (t * gain * scale + noise).clamp(0.0, 1.0)
+
+
+def train(
+    data: Mapping[str, np.ndarray],
+    config: TrainConfig = TrainConfig(),
+    on_batch: Callable[[int, int, float], None] | None = None,
+) -> TrainResult:
+    """Train one variant. ``on_batch(step, total_steps, train_loss)`` reports progress."""
+    if config.variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {VARIANTS}")
+    n = len(data["z_gt"])
+    if n < 10:
+        raise ValueError(f"need at least 10 samples to train, got {n}")
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(config.threads)
+    rng = np.random.default_rng(config.seed)
+    perm = rng.permutation(n)
+    n_test = max(1, int(round(config.test_fraction * n)))
+    test_idx, train_idx = np.sort(perm[:n_test]), np.sort(perm[n_test:])
+    tr = _tensors(data, train_idx)
+    te = _tensors(data, test_idx)
+    net = PlacingNet(config.variant, stride=config.stride)
+    net.ft_mean.copy_(tr[1].mean(0))
+    net.ft_std.copy_(tr[1].std(0).clamp_min(1e-3))
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr)
+    g = torch.Generator().manual_seed(config.seed)
+    window: deque[float] = deque(maxlen=config.window)
+    best, best_state = np.inf, copy.deepcopy(net.state_dict())
+    hist = {"train": [], "test": [], "test_running_mean": []}
+    steps_per_epoch = int(np.ceil(len(train_idx) / config.batch_size))
+    total = steps_per_epoch * config.epochs
+    step = 0
+    t0 = time.perf_counter()
+    for _epoch in range(config.epochs):
+        order = torch.randperm(len(train_idx), generator=g)
+        for b in range(steps_per_epoch):
+            bi = order[b * config.batch_size : (b + 1) * config.batch_size]
+            tac, ft, R_WG, z = (x[bi] for x in tr)
+            if config.augment:
+                tac = _augment(tac, g)
+            net.train()
+            loss = angular_loss(net(tac, ft), R_WG, z).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            net.eval()
+            with torch.no_grad():
+                test_loss = float(angular_loss(net(te[0], te[1]), te[2], te[3]).mean())
+            window.append(test_loss)
+            running = float(np.mean(window))
+            hist["train"].append(float(loss.detach()))
+            hist["test"].append(test_loss)
+            hist["test_running_mean"].append(running)
+            if len(window) == config.window and running < best:
+                best, best_state = running, copy.deepcopy(net.state_dict())
+            step += 1
+            if on_batch is not None:
+                on_batch(step, total, float(loss.detach()))
+    if not np.isfinite(best):  # fewer batches than the window
+        best = float(np.mean(window))
+        best_state = copy.deepcopy(net.state_dict())
+    net.load_state_dict(best_state)
+    net.eval()
+    with torch.no_grad():
+        final = float(angular_loss(net(te[0], te[1]), te[2], te[3]).mean())
+    return TrainResult(
+        net, best, final, hist, {"train": train_idx.tolist(), "test": test_idx.tolist()}, config,
+        time.perf_counter() - t0,
+    )
+
+
+def result_meta(res: TrainResult, dataset_meta: dict | None = None, dataset_path: str | None = None) -> dict:
+    """The metadata record stored with a trained model."""
+    return {
+        "train_config": asdict(res.config),
+        "metrics": res.metrics(),
+        "dataset": {
+            "path": dataset_path,
+            "seed": (dataset_meta or {}).get("seed"),
+            "objects": (dataset_meta or {}).get("objects"),
+            "samples": len(res.split["train"]) + len(res.split["test"]),
+        },
+        "test_indices": res.split["test"],
+    }

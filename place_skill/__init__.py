@@ -1,0 +1,1 @@
+"""place-by-touch skill plugin: phase behaviours, blackboard schema, Robot protocol, CLI."""

@@ -1,0 +1,193 @@
+"""Estimators: network pieces, baselines, mocap, registry, bad input, shipped models, training."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+import estimators
+from estimators.linefit import HoughEstimator, PCAEstimator
+from estimators.model_io import ModelFileError, default_model_path, load_model, save_model
+from estimators.network import PlacingNet, angular_loss, gram_schmidt
+from estimators.types import Observation, Status
+from motion.rotation import angular_error, axis_angle
+
+EYE = np.eye(3)
+
+
+def test_gram_schmidt_gives_proper_rotations():
+    torch.manual_seed(0)
+    R = gram_schmidt(torch.randn(500, 6, dtype=torch.float64))
+    eye = torch.eye(3, dtype=torch.float64).expand(500, 3, 3)
+    assert torch.allclose(R.transpose(1, 2) @ R, eye, atol=1e-9)
+    assert torch.allclose(torch.linalg.det(R), torch.ones(500, dtype=torch.float64), atol=1e-9)
+
+
+def test_loss_equals_angle_between_normals():
+    rng = np.random.default_rng(0)
+    R_GO = torch.tensor(np.stack([axis_angle(rng.normal(size=3), rng.uniform(0, np.pi)) for _ in range(200)]))
+    R_WG = torch.tensor(np.stack([axis_angle(rng.normal(size=3), rng.uniform(0, np.pi)) for _ in range(200)]))
+    z = torch.tensor(rng.normal(size=(200, 3)))
+    z = z / z.norm(dim=1, keepdim=True)
+    loss = angular_loss(R_GO, R_WG, z).numpy()
+    ref = [angular_error(a, b, c) for a, b, c in zip(R_WG.numpy(), R_GO.numpy(), z.numpy(), strict=True)]
+    assert np.allclose(loss, ref, atol=1e-5)
+    # safe at +-1: finite value and gradient
+    R = torch.eye(3, dtype=torch.float64)[None].requires_grad_(True)
+    for zz in ([0, 0, 1.0], [0, 0, -1.0]):
+        l = angular_loss(R, torch.eye(3, dtype=torch.float64)[None], torch.tensor([zz], dtype=torch.float64))
+        l.sum().backward()
+        assert torch.isfinite(l).all() and torch.isfinite(R.grad).all()
+
+
+def line_images(theta: float, width: float = 0.8, offset=(0.0, 0.0)) -> np.ndarray:
+    """Synthetic band along z_p^G = (-sin t, 0, -cos t) through the pad centre, both pads."""
+    idx = np.arange(16)
+    X, Z = np.meshgrid((idx - 7.5) + offset[0], (7.5 - idx) + offset[1])
+    d = np.array([-np.sin(theta), -np.cos(theta)])
+    dist = np.abs(X * d[1] - Z * d[0])
+    left = 0.6 * np.exp(-0.5 * (dist / width) ** 2)
+    return np.stack([left, np.fliplr(left)]).astype(np.float32)
+
+
+@pytest.mark.parametrize("est", [PCAEstimator(), HoughEstimator()], ids=["pca", "hough"])
+def test_baselines_recover_line_angles(est):
+    for deg in np.linspace(-80, 80, 33):
+        th = np.radians(deg)
+        e = est.estimate(Observation(line_images(th, width=0.35, offset=(0.3, -0.6)), EYE))
+        assert e.status is Status.OK, (deg, e.reason)
+        want = np.array([-np.sin(th), 0, -np.cos(th)])
+        assert np.degrees(np.arccos(np.clip(e.z_p_G @ want, -1, 1))) < 2.0, deg
+        assert np.allclose(e.R_GO.T @ e.R_GO, EYE) and np.linalg.det(e.R_GO) == pytest.approx(1)
+
+
+@pytest.mark.parametrize("est", [PCAEstimator(), HoughEstimator()], ids=["pca", "hough"])
+def test_baselines_refuse_patterns_without_an_axis(est):
+    full = np.full((2, 16, 16), 0.3, dtype=np.float32)
+    blob = np.zeros((2, 16, 16), dtype=np.float32)
+    blob[:, 6:10, 6:10] = 0.5
+    for img in (full, blob):
+        e = est.estimate(Observation(img, EYE))
+        assert e.status is Status.LOW_CONFIDENCE and e.reason
+    assert est.estimate(Observation(np.zeros((2, 16, 16), np.float32), EYE)).status is Status.NO_CONTACT
+
+
+GOOD = line_images(0.3)
+
+
+@pytest.mark.parametrize(
+    "obs, reason",
+    [
+        (Observation(GOOD[0], EYE), "shape"),
+        (Observation(np.where(GOOD > 0.5, np.nan, GOOD), EYE), "NaN"),
+        (Observation(np.where(GOOD > 0.5, np.inf, GOOD), EYE), "NaN or infinite"),
+        (Observation(GOOD * 3, EYE), "[0, 1]"),
+        (Observation(GOOD - 0.5, EYE), "[0, 1]"),
+        (Observation(GOOD, EYE * 2), "proper rotation"),
+        (Observation(GOOD, np.ones(3)), "(3, 3)"),
+        (Observation("junk", EYE), "not numeric"),
+    ],
+)
+@pytest.mark.parametrize("name", ["tactile", "tactile_ft", "pca", "hough"])
+def test_bad_input_gives_invalid_input_with_reason(name, obs, reason):
+    est = estimators.create(name)
+    wrench = np.zeros(6) if est.needs_wrench else None
+    obs = Observation(obs.tactile, obs.R_WG, wrench)
+    e = est.estimate(obs)
+    assert e.status is Status.INVALID_INPUT and reason in e.reason and e.R_GO is None
+
+
+def test_no_contact_and_missing_or_bad_wrench():
+    zero = Observation(np.zeros((2, 16, 16), np.float32), EYE, np.zeros(6))
+    for name in ("tactile", "tactile_ft"):
+        assert estimators.create(name).estimate(zero).status is Status.NO_CONTACT
+    for name in ("tactile_ft", "ft"):
+        e = estimators.create(name).estimate(Observation(GOOD, EYE))
+        assert e.status is Status.INVALID_INPUT and "wrench" in e.reason
+        e = estimators.create(name).estimate(Observation(GOOD, EYE, np.array([1, 2, np.nan, 0, 0, 0])))
+        assert e.status is Status.INVALID_INPUT and "NaN" in e.reason
+
+
+def test_mocap_oracle_and_dropout():
+    R_WO = axis_angle([1, 2, 3], 0.4)
+    R_WG = axis_angle([0, 1, 0], 0.9)
+    m = estimators.create("mocap")
+    e = m.estimate(Observation(GOOD, R_WG, mocap_R_WO=R_WO))
+    assert e.ok and np.allclose(R_WG @ e.R_GO, R_WO)
+    e = m.estimate(Observation(GOOD, R_WG, mocap_R_WO=None))
+    assert e.status is Status.INVALID_INPUT and "dropout" in e.reason
+
+
+def test_registry_names_and_plugins(monkeypatch):
+    assert set(estimators.available()) >= {"tactile", "tactile_ft", "ft", "pca", "hough", "mocap"}
+    with pytest.raises(estimators.UnknownEstimatorError, match="available: .*pca"):
+        estimators.create("telepathy")
+    estimators.register("always_up", lambda **kw: PCAEstimator(**kw))
+    assert estimators.create("always_up", threshold=0.05).threshold == 0.05
+
+    class EP:
+        name = "third_party"
+
+        def load(self):
+            return lambda **kw: HoughEstimator()
+
+    import estimators.registry as reg
+
+    monkeypatch.setattr(reg, "entry_points", lambda group: [EP()] if group == reg.ENTRY_POINT_GROUP else [])
+    assert "third_party" in estimators.available()
+    assert isinstance(estimators.create("third_party"), HoughEstimator)
+
+
+def test_shipped_models_load_and_estimate_recorded_samples(recorded):
+    errs = {}
+    for variant in ("tactile", "tactile_ft", "ft"):
+        net, meta = load_model(default_model_path(variant), variant)
+        assert meta["variant"] == variant and meta["metrics"]["epochs"] == 40
+        est = estimators.create(variant)
+        e_v = []
+        for i in range(len(recorded)):
+            obs = Observation(recorded["tactile"][i], recorded["R_WG"][i], recorded["wrench"][i])
+            e = est.estimate(obs)
+            assert e.ok, e.reason
+            e_v.append(angular_error(recorded["R_WG"][i], e.R_GO, recorded["z_gt"][i]))
+        errs[variant] = float(np.mean(e_v))
+    assert errs["tactile"] < 0.05 and errs["tactile_ft"] < 0.05
+    assert errs["ft"] > 2 * errs["tactile"]  # the paper's finding: F/T alone does not determine the axis
+
+
+def test_bad_model_files_are_refused_with_the_file_named(tmp_path):
+    corrupt = tmp_path / "corrupt.pt"
+    corrupt.write_bytes(b"definitely not a torch file")
+    with pytest.raises(ModelFileError, match="corrupt.pt: not a readable model file"):
+        load_model(corrupt)
+    with pytest.raises(ModelFileError, match="variant 'ft', but estimator 'tactile'"):
+        load_model(default_model_path("ft"), "tactile")
+    with pytest.raises(ModelFileError, match="not found"):
+        load_model(tmp_path / "none.pt")
+    other = tmp_path / "other_size.pt"
+    save_model(PlacingNet("tactile"), other, {})
+    blob = torch.load(other, weights_only=True)
+    blob["meta"]["input_shape"] = [2, 8, 8]
+    torch.save(blob, other)
+    with pytest.raises(ModelFileError, match=r"expects input \[2, 8, 8\]"):
+        load_model(other)
+    wrong = tmp_path / "wrong_arch.pt"
+    save_model(PlacingNet("tactile", stride=1), wrong, {})
+    blob = torch.load(wrong, weights_only=True)
+    blob["meta"]["stride"] = 2
+    torch.save(blob, wrong)
+    with pytest.raises(ModelFileError, match="do not fit"):
+        load_model(wrong)
+    with pytest.raises(ModelFileError, match="other_size.pt"):
+        estimators.create("tactile", model=other)
+
+
+def test_tiny_training_run_lowers_the_loss(recorded):
+    from estimators.train import TrainConfig, train
+
+    data = {k: np.concatenate([recorded[k]] * 4) for k in ("tactile", "wrench", "R_WG", "z_gt")}
+    res = train(data, TrainConfig(epochs=15, batch_size=16, window=3))
+    h = res.history["test_running_mean"]
+    assert res.best_test_loss < 0.7 * h[2]
+    assert res.final_test_loss < h[0]

@@ -1,0 +1,171 @@
+"""Motion room: corrective rotation, IK, kept-in-place path, TOPP-RA timing, descent, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from motion import ik
+from motion.alignment import AlignmentOptions, check_object_below_wrist, plan_alignment, tcp_drift
+from motion.descent import cartesian_descent, descent_plan, retreat_plan
+from motion.errors import IKNotConvergedError, InfeasibleTargetError, LimitsViolatedError, ParameterisationError
+from motion.rotation import Z, axis_angle, corrective_rotation, is_rotation, rotation_to_axis_angle
+from motion.trajectory import JointTrajectory, time_parameterise
+
+unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 0.1)
+angle = st.floats(-np.pi, np.pi)
+
+
+def _R(axis, a):
+    return axis_angle(np.asarray(axis), a)
+
+
+@settings(max_examples=300, deadline=None)
+@given(unit, unit, angle)
+def test_corrective_rotation_aligns_placing_normal_with_table_normal(zp, ax, a):
+    R_WG = _R(ax, a)
+    R = corrective_rotation(np.asarray(zp), R_WG)
+    assert is_rotation(R)
+    zp = np.asarray(zp) / np.linalg.norm(zp)
+    assert np.allclose(R_WG @ R @ zp, Z, atol=1e-9)
+    # the paper's angle: arccos(z_p^G . z_s^G)
+    _, ang = rotation_to_axis_angle(R)
+    assert ang == pytest.approx(np.arccos(np.clip(zp @ (R_WG.T @ Z), -1, 1)), abs=1e-6)
+
+
+@settings(max_examples=100, deadline=None)
+@given(unit, angle, angle)
+def test_correction_is_invariant_to_the_gripper_yaw_in_world(zp, a, yaw):
+    """Turning the whole gripper about z_W changes nothing about the needed correction."""
+    R_WG = _R([1, 0.3, 0.2], a)
+    R1 = corrective_rotation(np.asarray(zp), R_WG)
+    R2 = corrective_rotation(np.asarray(zp), _R([0, 0, 1], yaw) @ R_WG)
+    assert np.allclose(R1, R2, atol=1e-8)
+
+
+def test_parallel_and_antiparallel_cases():
+    R_WG = _R([0, 1, 0], 0.7)
+    up = R_WG.T @ Z
+    assert np.allclose(corrective_rotation(up, R_WG), np.eye(3))
+    assert np.allclose(corrective_rotation(up * (1 + 1e-15), R_WG), np.eye(3))
+    R = corrective_rotation(-up, R_WG)
+    assert is_rotation(R) and np.allclose(R_WG @ R @ -up, Z, atol=1e-9)
+    with pytest.raises(ValueError):
+        corrective_rotation(np.zeros(3), R_WG)
+    with pytest.raises(ValueError):
+        corrective_rotation(np.array([np.nan, 0, 1]), R_WG)
+
+
+def _random_targets(model, q, n, rng):
+    """z_p^G that need a random 0-80 deg correction from the gripper's current orientation."""
+    R_WG = model.tcp_pose(q)[:3, :3]
+    out = []
+    while len(out) < n:
+        zp = _R(rng.normal(size=3), np.radians(rng.uniform(0, 80))) @ (R_WG.T @ Z)
+        try:
+            check_object_below_wrist(R_WG @ corrective_rotation(zp, R_WG))
+        except InfeasibleTargetError:
+            continue
+        out.append(zp)
+    return out
+
+
+def test_ik_reaches_feasible_corrections_and_respects_limits(model, arm_poses, rng):
+    q = np.array(arm_poses[0].q)
+    targets = _random_targets(model, q, 60, rng)
+    ok, drifts = 0, []
+    for zp in targets:
+        try:
+            plan = plan_alignment(model, q, zp)
+        except IKNotConvergedError:
+            continue
+        ok += 1
+        assert model.limits.within(plan.q_goal)
+        assert model.limits.within(plan.trajectory.positions.min(0)) and model.limits.within(plan.trajectory.positions.max(0))
+        R_goal = model.tcp_pose(plan.q_goal)[:3, :3]
+        assert np.allclose(R_goal @ zp, Z, atol=2e-3)
+        drifts.append(tcp_drift(model, plan.trajectory))
+    assert ok / len(targets) >= 0.95
+    assert max(drifts) < 0.005
+
+
+def test_chosen_solution_is_closest_among_converged(model, arm_poses):
+    q = np.array(arm_poses[2].q)
+    T = model.tcp_pose(q)
+    R_t = T[:3, :3] @ _R([1, 0, 0], 0.5)
+    seeds = ik.default_seeds(model, q, 20)
+    res = ik.solve_multi_seed(model, q, R_t, T[:3, 3], seeds)
+    span = model.limits.upper - model.limits.lower
+    d = [np.linalg.norm((r.q - q) / span) for r in res.converged]
+    assert np.linalg.norm((res.best.q - q) / span) == pytest.approx(min(d))
+    assert len(res.converged) >= 2
+
+
+def test_straight_joint_path_option_drifts_more(model, arm_poses, rng):
+    q = np.array(arm_poses[0].q)
+    zp = _random_targets(model, q, 1, rng)[0]
+    line = plan_alignment(model, q, zp, AlignmentOptions(path="joint_line"))
+    kept = plan_alignment(model, q, zp)
+    assert line.path_kind == "joint_line" and kept.path_kind == "kept_in_place"
+    assert tcp_drift(model, kept.trajectory) < 0.005
+    assert tcp_drift(model, line.trajectory) >= tcp_drift(model, kept.trajectory)
+
+
+def test_toppra_trajectory_respects_every_limit(model, arm_poses, rng):
+    q = np.array(arm_poses[1].q)
+    wps = np.array([q + rng.uniform(-0.3, 0.3, 8) * np.r_[0, np.ones(7)] for _ in range(5)])
+    wps = np.clip(wps, model.limits.lower + 0.05, model.limits.upper - 0.05)
+    lim = model.limits.scaled(0.5)
+    traj = time_parameterise(wps, lim, dt=0.001)
+    assert np.all(np.abs(traj.velocities) <= lim.velocity + 1e-9)
+    assert np.all(np.abs(traj.accelerations) <= lim.acceleration + 1e-9)
+    assert np.allclose(traj.positions[0], wps[0]) and np.allclose(traj.positions[-1], wps[-1], atol=1e-6)
+    assert np.allclose(np.diff(traj.times), traj.times[1] - traj.times[0])
+
+
+def test_error_paths_raise_their_exceptions(model, arm_poses, monkeypatch):
+    q = np.array(arm_poses[0].q)
+    R_WG = model.tcp_pose(q)[:3, :3]
+    # placing normal pointing out of the fingertips: the object would end above the wrist
+    with pytest.raises(InfeasibleTargetError, match="above horizontal"):
+        plan_alignment(model, q, R_WG.T @ -Z * -1 if False else np.array([0.0, 0.0, 1.0]))
+    # a position far out of reach
+    with pytest.raises(IKNotConvergedError) as e:
+        ik.solve_multi_seed(model, q, R_WG, np.array([3.0, 0, 1]), ik.default_seeds(model, q, 5))
+    assert e.value.best_error > 1.0
+    import toppra.algorithm
+
+    monkeypatch.setattr(toppra.algorithm.TOPPRA, "compute_trajectory", lambda self, a, b: None)
+    with pytest.raises(ParameterisationError):
+        time_parameterise(np.array([q, q + 0.1]), model.limits)
+    bad = JointTrajectory(model.joint_names, np.array([0.0, 1.0]), np.array([q, q]), np.array([q * 0, q * 0 + 10]), np.zeros((2, 8)))
+    with pytest.raises(LimitsViolatedError, match="velocity limit of torso_lift_joint"):
+        bad.check_limits(model.limits)
+    with pytest.raises(ValueError):
+        time_parameterise(np.array([q, q * np.nan]), model.limits)
+
+
+def test_descent_and_retreat_plans(model, arm_poses):
+    q = np.array(arm_poses[0].q)
+    d = descent_plan(model.limits, q, 0.2, 0.05)
+    assert d.positions[-1, 0] == pytest.approx(q[0] - 0.2)
+    assert np.abs(d.velocities[:, 0]).max() == pytest.approx(0.05, rel=1e-3)
+    assert np.allclose(d.positions[:, 1:], q[1:])
+    d2 = descent_plan(model.limits, q, 1.0, 0.05)
+    assert d2.positions[-1, 0] == pytest.approx(0.0)  # clipped at the torso's lower limit
+    r = retreat_plan(model.limits, d.positions[-1], 0.1, 0.05)
+    assert r.positions[-1, 0] == pytest.approx(q[0] - 0.1)
+    with pytest.raises(ValueError, match="URDF limit"):
+        descent_plan(model.limits, q, 0.1, 0.5)
+
+
+def test_cartesian_descent_keeps_orientation(model, arm_poses):
+    q = np.array(arm_poses[0].q)
+    T0 = model.tcp_pose(q)
+    traj = cartesian_descent(model, q, 0.08, 0.05)
+    T1 = model.tcp_pose(traj.positions[-1])
+    assert np.allclose(T1[:3, 3], T0[:3, 3] - [0, 0, 0.08], atol=2e-3)
+    assert np.allclose(T1[:3, :3], T0[:3, :3], atol=3e-3)
+    assert np.allclose(traj.positions[:, 0], q[0])  # torso locked
