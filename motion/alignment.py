@@ -16,7 +16,7 @@ import numpy as np
 from motion import ik
 from motion.errors import IKNotConvergedError, InfeasibleTargetError
 from motion.kinematics import RobotModel
-from motion.rotation import Z, corrective_rotation, rotation_to_axis_angle, slerp
+from motion.rotation import Z, axis_angle, corrective_rotation, rotation_to_axis_angle, slerp
 from motion.trajectory import JointTrajectory, time_parameterise
 
 PathKind = Literal["kept_in_place", "joint_line"]
@@ -44,6 +44,9 @@ class AlignmentOptions:
     min_waypoints: int = 5
     path: PathKind = "kept_in_place"
     min_drop: float = 0.0  # m, how far G must be below the wrist after alignment
+    # Placing upright leaves the yaw about the table normal free. If the paper's minimal rotation
+    # (yaw offset 0) has no IK solution, these yaw offsets about z_W (rad) are tried in order.
+    yaw_fallbacks: tuple[float, ...] = tuple(np.radians([30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180]))
     velocity_scale: float | None = None  # default: the model's (tiago_limits.yaml)
     acceleration_scale: float = 1.0
     dt: float = 0.001
@@ -66,26 +69,44 @@ class AlignmentPlan:
     converged_seeds: int
 
 
+def _ik_chain(model: RobotModel, q0, R_from, R_to, p0, q_bias_end, steps: int, iko) -> np.ndarray:
+    wps = [np.asarray(q0, dtype=float)]
+    for k in range(1, steps + 1):
+        s = k / steps
+        bias = wps[-1] if q_bias_end is None else (1 - s) * wps[0] + s * q_bias_end
+        r = ik.solve(model, wps[-1], slerp(R_from, R_to, s), p0, bias, iko)
+        if not r.converged(iko):
+            raise IKNotConvergedError(f"kept-in-place path: waypoint {k}/{steps} did not converge", r.error)
+        wps.append(r.q)
+    return np.array(wps)
+
+
 def kept_in_place_path(
     model: RobotModel, q0: np.ndarray, R_target: np.ndarray, q_goal: np.ndarray, opts: AlignmentOptions
 ) -> np.ndarray:
     """Waypoints whose TCP stays at its start position while the orientation follows the geodesic
-    from the start to ``R_target``; the posture bias moves from q0 towards ``q_goal``."""
+    from the start to ``R_target``. Tries, in order: a forward IK chain whose posture bias moves
+    from q0 to ``q_goal``; a twice finer chain without bias; a chain run backwards from ``q_goal``
+    (reversed; it ends exactly at the chosen solution but may start on another self-motion branch,
+    so it is kept only if it starts within 0.05 rad of q0). Raises IKNotConvergedError."""
     T0 = model.tcp_pose(q0)
     R0, p0 = T0[:3, :3], T0[:3, 3]
     _, angle = rotation_to_axis_angle(R0.T @ R_target)
     m = max(opts.min_waypoints, int(np.ceil(angle / opts.waypoint_step)))
     iko = opts.ik_options()
-    wps = [np.asarray(q0, dtype=float)]
-    q = wps[0]
-    for k in range(1, m + 1):
-        s = k / m
-        r = ik.solve(model, q, slerp(R0, R_target, s), p0, (1 - s) * q0 + s * q_goal, iko)
-        if not r.converged(iko):
-            raise IKNotConvergedError(f"kept-in-place path: waypoint {k}/{m} did not converge", r.error)
-        q = r.q
-        wps.append(q)
-    return np.array(wps)
+    errors = []
+    for q_bias, steps in ((q_goal, m), (None, 2 * m)):
+        try:
+            return _ik_chain(model, q0, R0, R_target, p0, q_bias, steps, iko)
+        except IKNotConvergedError as exc:
+            errors.append(exc)
+    try:
+        back = _ik_chain(model, q_goal, R_target, R0, p0, np.asarray(q0, dtype=float), 2 * m, iko)[::-1]
+        if np.abs(back[0] - q0).max() < 0.05:
+            return np.vstack([q0, back[1:]])
+    except IKNotConvergedError as exc:
+        errors.append(exc)
+    raise IKNotConvergedError("kept-in-place path not found (forward, fine and backward chains)", min(e.best_error for e in errors))
 
 
 def plan_alignment(
@@ -109,7 +130,22 @@ def plan_alignment(
     d = float(np.linalg.norm(p - model.wrist_pose(q_current)[:3, 3]))
     check_object_below_wrist(R_target, options.min_drop, d)
     seeds = ik.default_seeds(model, q_current, options.n_seeds, placing_configurations)
-    multi = ik.solve_multi_seed(model, q_current, R_target, p, seeds, options.ik_options())
+    first_error: IKNotConvergedError | None = None
+    for yaw in (0.0, *options.yaw_fallbacks):
+        R_try = axis_angle(Z, yaw) @ R_target
+        try:
+            multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options())
+        except IKNotConvergedError as exc:
+            first_error = first_error or exc
+            continue
+        R_target, R_GG = R_try, R_WG.T @ R_try
+        _, angle = rotation_to_axis_angle(R_GG)
+        break
+    else:
+        raise IKNotConvergedError(
+            f"no IK solution for the corrective rotation ({np.degrees(angle):.0f} deg) at any yaw about the table normal",
+            first_error.best_error,
+        )
     q_goal = multi.best.q
     kind: PathKind = options.path
     if kind == "kept_in_place":

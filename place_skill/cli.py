@@ -137,6 +137,28 @@ def cmd_train(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_demo(a: argparse.Namespace) -> int:
+    import estimators
+    from sim_harness.demo import run_demo
+    from sim_harness.objects import ObjectFileError
+
+    if a.estimator not in estimators.available():
+        print(f"error: unknown estimator {a.estimator!r}; available: {', '.join(estimators.available())}", file=sys.stderr)
+        return 2
+    say = (lambda m: print(m, file=sys.stderr)) if a.json else print
+    try:
+        d = run_demo(a.object, a.estimator, a.seed, a.out, a.objects_file, a.theta, a.arm_pose, say)
+    except (KeyError, ObjectFileError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    (Path(a.out) / "result.json").write_text(json.dumps(d, indent=2, default=float))
+    if a.json:
+        print(json.dumps(d, default=float))
+    else:
+        print(f"pictures: {', '.join(d['files'].values())}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="place-by-touch", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -163,6 +185,17 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--json", action="store_true")
     t.add_argument("--no-progress", action="store_true")
     t.set_defaults(func=cmd_train)
+
+    d = sub.add_parser("demo", help="one simulated hand-over + PlaceByTouch episode")
+    d.add_argument("--object", default="cylinder")
+    d.add_argument("--objects-file", default=None, help="YAML object file (default: built-in library)")
+    d.add_argument("--estimator", default="tactile")
+    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--theta", type=float, default=None, help="in-hand angle (deg); default: random from the seed")
+    d.add_argument("--arm-pose", type=int, default=None, choices=range(5), help="placing pose index; default seed % 5")
+    d.add_argument("--out", type=Path, default=Path("out/demo"))
+    d.add_argument("--json", action="store_true")
+    d.set_defaults(func=cmd_demo)
     return ap
 
 

@@ -127,8 +127,9 @@ class SensorConfig:
     """Myrmex sensor model. Forces in N, images normalised to [0, 1] (1 = full scale).
 
     full_scale_force: force on one taxel that reads 4095 (1.0).
-    shear_crosstalk: fraction of the pad's tangential (friction) force that the foam sensor reads as
-        pressure; it is what makes a table contact visible while the grip force is held constant.
+    shear_crosstalk: fraction of the tangential (friction) load carried by the pads that the foam
+        sensor reads as pressure; it is what makes a table contact visible while the grip force is
+        held constant.
     blur_sigma: neighbouring-taxel crosstalk, Gaussian sigma in taxels.
     gain_spread: per-taxel gain ~ N(1, gain_spread), fixed per sensor (seeded).
     noise_std: additive Gaussian read noise per frame (normalised units; 0.004 ~ 16 raw counts).

@@ -11,11 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim_harness.quiet import c_stdout_to_stderr
-
-with c_stdout_to_stderr():
-    import pybullet as p
-
 from motion.description import (
     ARM_JOINTS,
     FINGER_JOINTS,
@@ -29,6 +24,8 @@ from motion.description import (
 )
 from motion.rotation import axis_angle
 from sim_harness.objects import ObjectSpec
+from sim_harness.pb import p
+from sim_harness.quiet import c_stdout_to_stderr
 from sim_harness.tactile import (
     Primitive,
     SensorConfig,
@@ -38,6 +35,9 @@ from sim_harness.tactile import (
     pad_points,
     ray_gaps,
 )
+
+GEAR_MAX_FORCE = 200.0  # N, the finger coupling constraint
+__all__ = ["SimConfig", "SimWorld", "R_to_quat", "quat_to_R", "p"]
 
 
 @dataclass(frozen=True)
@@ -131,7 +131,7 @@ class SimWorld:
             self.robot, self.fingers[0], self.robot, self.fingers[1], jointType=p.JOINT_GEAR,
             jointAxis=[0, 1, 0], parentFramePosition=[0, 0, 0], childFramePosition=[0, 0, 0], physicsClientId=c,
         )
-        p.changeConstraint(gear, gearRatio=-1, maxForce=200, erp=0.2, physicsClientId=c)
+        p.changeConstraint(gear, gearRatio=-1, maxForce=GEAR_MAX_FORCE, erp=0.2, physicsClientId=c)
         tx, ty = config.table_center
         sx, sy = config.table_size
         th = config.table_height
@@ -277,19 +277,21 @@ class SimWorld:
         return R @ self.object_spec.placing_R
 
     # ---- sensors ---------------------------------------------------------------------------
+    def pad_contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        """(normal force per pad (2,) in N, tangential force vectors per pad (2, 3) in W)."""
+        fn, ft = np.zeros(2), np.zeros((2, 3))
+        if self.object is None:
+            return fn, ft
+        for i, link in enumerate(self.pads):
+            for c in p.getContactPoints(self.object, self.robot, -1, link, physicsClientId=self.cid):
+                fn[i] += c[9]
+                ft[i] += c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+        return fn, ft
+
     def pad_contact_forces(self) -> np.ndarray:
         """(2, 2): per pad [normal force, tangential force magnitude] between pad and object (N)."""
-        out = np.zeros((2, 2))
-        if self.object is None:
-            return out
-        for i, link in enumerate(self.pads):
-            pts = p.getContactPoints(self.object, self.robot, -1, link, physicsClientId=self.cid)
-            if not pts:
-                continue
-            fn = sum(c[9] for c in pts)
-            ft = np.sum([c[10] * np.array(c[11]) + c[12] * np.array(c[13]) for c in pts], axis=0)
-            out[i] = fn, float(np.linalg.norm(ft))
-        return out
+        fn, ft = self.pad_contacts()
+        return np.stack([fn, np.linalg.norm(ft, axis=1)], axis=1)
 
     def tactile_forces(self) -> np.ndarray:
         """Noise-free per-taxel forces (2, 16, 16) in N."""
@@ -297,10 +299,15 @@ class SimWorld:
         if self.object is None:
             return out
         R_WO, p_WO = self.object_pose()
-        contact = self.pad_contact_forces()
-        k = self.sensor_config.shear_crosstalk
+        fn, ft = self.pad_contacts()
+        # shear crosstalk from the load the object puts on the gripper: the pads' *net* tangential
+        # force, shared by the pads in contact. pybullet's per-pad friction forces also carry
+        # internal forces that wind up between the pads (measured 3 -> 11 N per pad over 8 s of arm
+        # motion while the object weighs 1 N), which a real foam sensor would not see.
+        touching = fn > 0.0
+        shear = self.sensor_config.shear_crosstalk * float(np.linalg.norm(ft.sum(axis=0))) / max(1, touching.sum())
         for i, (link, side) in enumerate(zip(self.pads, (+1, -1), strict=True)):
-            if contact[i, 0] <= 0.0:
+            if not touching[i]:
                 continue
             R, t = self.link_pose(link)
             origins = t + self._pad_pts[i] @ R.T
@@ -310,7 +317,7 @@ class SimWorld:
             else:
                 gaps = self._raycast_gaps(origins, direction)
             ind = indentation_image(gaps, self.sensor_config.supersample, self.sensor_config.compliance)
-            out[i] = force_image(ind, contact[i, 0] + k * contact[i, 1])
+            out[i] = force_image(ind, fn[i] + shear)
         return out
 
     def _raycast_gaps(self, origins: np.ndarray, direction: np.ndarray, back: float = 0.01) -> np.ndarray:

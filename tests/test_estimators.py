@@ -36,9 +36,9 @@ def test_loss_equals_angle_between_normals():
     # safe at +-1: finite value and gradient
     R = torch.eye(3, dtype=torch.float64)[None].requires_grad_(True)
     for zz in ([0, 0, 1.0], [0, 0, -1.0]):
-        l = angular_loss(R, torch.eye(3, dtype=torch.float64)[None], torch.tensor([zz], dtype=torch.float64))
-        l.sum().backward()
-        assert torch.isfinite(l).all() and torch.isfinite(R.grad).all()
+        loss = angular_loss(R, torch.eye(3, dtype=torch.float64)[None], torch.tensor([zz], dtype=torch.float64))
+        loss.sum().backward()
+        assert torch.isfinite(loss).all() and torch.isfinite(R.grad).all()
 
 
 def line_images(theta: float, width: float = 0.8, offset=(0.0, 0.0)) -> np.ndarray:

@@ -10,7 +10,12 @@ from hypothesis import strategies as st
 from motion import ik
 from motion.alignment import AlignmentOptions, check_object_below_wrist, plan_alignment, tcp_drift
 from motion.descent import cartesian_descent, descent_plan, retreat_plan
-from motion.errors import IKNotConvergedError, InfeasibleTargetError, LimitsViolatedError, ParameterisationError
+from motion.errors import (
+    IKNotConvergedError,
+    InfeasibleTargetError,
+    LimitsViolatedError,
+    ParameterisationError,
+)
 from motion.rotation import Z, axis_angle, corrective_rotation, is_rotation, rotation_to_axis_angle
 from motion.trajectory import JointTrajectory, time_parameterise
 
@@ -86,8 +91,10 @@ def test_ik_reaches_feasible_corrections_and_respects_limits(model, arm_poses, r
         assert model.limits.within(plan.trajectory.positions.min(0)) and model.limits.within(plan.trajectory.positions.max(0))
         R_goal = model.tcp_pose(plan.q_goal)[:3, :3]
         assert np.allclose(R_goal @ zp, Z, atol=2e-3)
-        drifts.append(tcp_drift(model, plan.trajectory))
+        if plan.path_kind == "kept_in_place":
+            drifts.append(tcp_drift(model, plan.trajectory))
     assert ok / len(targets) >= 0.95
+    assert len(drifts) >= 0.95 * ok  # the straight joint-line fallback is rare
     assert max(drifts) < 0.005
 
 

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from sim_harness.scenario import HandOver, InHandPose, perform_handover, sample_in_hand
-from sim_harness.tactile import Primitive, SensorConfig, SensorModel, indentation_image, pad_points, ray_gaps
+from sim_harness.tactile import (
+    Primitive,
+    SensorConfig,
+    SensorModel,
+    indentation_image,
+    pad_points,
+    ray_gaps,
+)
 
 PITCH = 0.005
 

@@ -11,4 +11,4 @@ acceleration:
   arm_6_joint: 3.0
   arm_7_joint: 3.0
 # Fraction of the URDF velocity limit the planner may use while an object is held.
-velocity_scale: 0.35
+velocity_scale: 0.5
