@@ -45,7 +45,11 @@ class AlignmentOptions:
     path: PathKind = "kept_in_place"
     min_drop: float = 0.0  # m, how far G must be below the wrist after alignment
     # Placing upright leaves the yaw about the table normal free. If the paper's minimal rotation
-    # (yaw offset 0) has no IK solution, these yaw offsets about z_W (rad) are tried in order.
+    # (yaw offset 0) has no IK solution, these yaw offsets about z_W (rad) are tried, smallest
+    # total gripper rotation first.
+    # The paper's straight joint path swings the object by up to ~19 cm: used only when asked for
+    # (path="joint_line") or, with this flag, when no kept-in-place path exists.
+    joint_line_fallback: bool = False
     yaw_fallbacks: tuple[float, ...] = tuple(np.radians([30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180]))
     velocity_scale: float | None = None  # default: the model's (tiago_limits.yaml)
     acceleration_scale: float = 1.0
@@ -131,31 +135,39 @@ def plan_alignment(
     check_object_below_wrist(R_target, options.min_drop, d)
     seeds = ik.default_seeds(model, q_current, options.n_seeds, placing_configurations)
     first_error: IKNotConvergedError | None = None
-    for yaw in (0.0, *options.yaw_fallbacks):
+
+    def total_turn(yaw: float) -> float:
+        return rotation_to_axis_angle(R_WG.T @ axis_angle(Z, yaw) @ R_target)[1]
+
+    # the paper's minimal rotation first, then the other yaws by how far the gripper has to turn;
+    # a yaw counts only if both the goal IK and a kept-in-place path to it exist
+    wps = None
+    kind: PathKind = options.path
+    for yaw in (0.0, *sorted(options.yaw_fallbacks, key=total_turn)):
         R_try = axis_angle(Z, yaw) @ R_target
         try:
             multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options())
+            if kind == "kept_in_place":
+                wps = kept_in_place_path(model, q_current, R_try, multi.best.q, options)
+            else:
+                wps = np.linspace(q_current, multi.best.q, 10)  # the paper's straight joint path
         except IKNotConvergedError as exc:
             first_error = first_error or exc
             continue
         R_target, R_GG = R_try, R_WG.T @ R_try
         _, angle = rotation_to_axis_angle(R_GG)
         break
-    else:
-        raise IKNotConvergedError(
-            f"no IK solution for the corrective rotation ({np.degrees(angle):.0f} deg) at any yaw about the table normal",
-            first_error.best_error,
-        )
-    q_goal = multi.best.q
-    kind: PathKind = options.path
-    if kind == "kept_in_place":
-        try:
-            wps = kept_in_place_path(model, q_current, R_target, q_goal, options)
-            q_goal = wps[-1]
-        except IKNotConvergedError:
-            kind = "joint_line"  # fallback: the paper's straight joint path to the chosen solution
-    if kind == "joint_line":
-        wps = np.linspace(q_current, q_goal, 10)
+    if wps is None:
+        if options.joint_line_fallback and kind == "kept_in_place":
+            multi = ik.solve_multi_seed(model, q_current, R_target, p, seeds, options.ik_options())
+            wps, kind = np.linspace(q_current, multi.best.q, 10), "joint_line"
+        else:
+            raise IKNotConvergedError(
+                f"no IK solution and kept-in-place path for the corrective rotation ({np.degrees(angle):.0f} deg)"
+                " at any yaw about the table normal",
+                first_error.best_error,
+            )
+    q_goal = wps[-1]
     vs = model.velocity_scale if options.velocity_scale is None else options.velocity_scale
     limits = model.limits.scaled(vs, options.acceleration_scale)
     traj = time_parameterise(wps, limits, dt=options.dt)

@@ -55,19 +55,36 @@ def cartesian_descent(
     dt: float = 0.001,
     lock_torso: bool = True,
 ) -> JointTrajectory:
-    """Move G straight down by ``distance`` m keeping its orientation, via IK waypoints every
+    """Move G straight down (-z_W) by ``distance`` m keeping its orientation (robots without a
+    torso). See :func:`cartesian_line`."""
+    return cartesian_line(model, q_current, np.array([0.0, 0.0, -1.0]), distance, speed, step, dt, lock_torso)
+
+
+def cartesian_line(
+    model: RobotModel,
+    q_current: np.ndarray,
+    direction_W: np.ndarray,
+    distance: float,
+    speed: float,
+    step: float = 0.01,
+    dt: float = 0.001,
+    lock_torso: bool = True,
+) -> JointTrajectory:
+    """Move G along ``direction_W`` by ``distance`` m keeping its orientation, via IK waypoints every
     ``step`` m, timed by TOPP-RA with the velocity limit chosen so the TCP speed stays <= speed."""
     q = np.asarray(q_current, dtype=float)
     T0 = model.tcp_pose(q)
+    u = np.asarray(direction_W, dtype=float)
+    u = u / np.linalg.norm(u)
     n = max(2, int(np.ceil(distance / step)))
     lim = model.limits
     wps = [q]
     opts = ik.IKOptions(locked=(TORSO,) if lock_torso else ())
     for k in range(1, n + 1):
-        p = T0[:3, 3] - np.array([0, 0, distance * k / n])
+        p = T0[:3, 3] + u * (distance * k / n)
         r = ik.solve(model, wps[-1], T0[:3, :3], p, wps[-1], opts)
         if not r.converged(opts):
-            raise IKNotConvergedError(f"Cartesian descent: waypoint {k}/{n}", r.error)
+            raise IKNotConvergedError(f"Cartesian line: waypoint {k}/{n}", r.error)
         wps.append(r.q)
     wps = np.array(wps)
     # scale velocity limits so that joint speeds correspond to <= speed at the TCP

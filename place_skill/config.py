@@ -18,7 +18,7 @@ class PlaceConfig:
     contact_threshold: float = 0.003
     contact_calibration_samples: int = 20
     descent_speed: float = 0.05
-    max_travel: float = 0.25
+    max_travel: float = 0.30
     descent: str = "torso"  # torso | cartesian
     retreat_distance: float = 0.10
     retreat_speed: float = 0.05

@@ -50,7 +50,7 @@ class SimConfig:
     pad_stiffness: float = 1.0e4
     pad_damping: float = 20.0
     pad_friction: float = 1.0
-    table_height: float = 0.70
+    table_height: float = 0.76
     table_center: tuple[float, float] = (0.75, -0.15)
     table_size: tuple[float, float] = (0.7, 1.0)
     arm_max_force: float = 400.0
@@ -208,11 +208,13 @@ class SimWorld:
             forces=[force, force], physicsClientId=self.cid,
         )
 
-    def open_fingers(self, opening: float = FINGER_OPEN, force: float = 40.0) -> None:
-        p.setJointMotorControlArray(
-            self.robot, self.fingers, p.POSITION_CONTROL, targetPositions=[opening, opening],
-            forces=[force, force], positionGains=[0.05, 0.05], velocityGains=[1.0, 1.0], physicsClientId=self.cid,
-        )
+    def open_fingers(self, opening: float = FINGER_OPEN, force: float = 40.0, speed: float = 0.03) -> None:
+        """Open to ``opening`` per finger at most ``speed`` m/s (a fast opening kicks a standing object)."""
+        for j in self.fingers:
+            p.setJointMotorControl2(
+                self.robot, j, p.POSITION_CONTROL, targetPosition=opening, force=force, positionGain=0.05,
+                velocityGain=1.0, maxVelocity=speed, physicsClientId=self.cid,
+            )
 
     def link_pose(self, link: int) -> tuple[np.ndarray, np.ndarray]:
         """(R_WL, p_WL) of a robot link's URDF frame."""

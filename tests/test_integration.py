@@ -1,0 +1,65 @@
+"""Integration: the real subtree ticked in pybullet, judged by physics."""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+import pytest
+
+from sim_harness.episode import run_episode
+from sim_harness.faults import NoiseBurst, ObjectSlip, SensorDropout, StuckJoint
+from sim_harness.scenario import InHandPose
+
+pytestmark = pytest.mark.slow
+
+
+def episode(lib, arm_poses, name, theta_deg, estimator, pose=0, **kw):
+    py_trees.blackboard.Blackboard.clear()
+    res, h = run_episode(None, lib[name], arm_poses[pose], InHandPose(np.radians(theta_deg), 0.004, -0.003), estimator=estimator, seed=3, **kw)
+    h.world.close()
+    return res
+
+
+@pytest.mark.parametrize("estimator", ["mocap", "tactile"])
+@pytest.mark.parametrize("name", ["cylinder", "cuboid"])
+def test_objects_stand_upright_at_several_in_hand_angles(lib, arm_poses, name, estimator):
+    for k, theta in enumerate((-55, 5, 60)):
+        r = episode(lib, arm_poses, name, theta, estimator, pose=k)
+        assert r.success, (theta, r.failure_code, r.failure_message)
+        assert r.verdict["tilt"] < 0.05 and r.angular_error < 0.06
+        assert r.sim_time / r.wall_time > 2.0  # far from the budget, but catches a pathological slow-down
+
+
+def test_same_seed_same_episode(lib, arm_poses):
+    a = episode(lib, arm_poses, "cuboid", 30, "tactile")
+    b = episode(lib, arm_poses, "cuboid", 30, "tactile")
+    assert (a.success, a.angular_error, a.contact_height, a.phase_times) == (b.success, b.angular_error, b.contact_height, b.phase_times)
+
+
+def test_sensor_dropout_mid_descent_fails_safely(lib, arm_poses):
+    r = episode(lib, arm_poses, "cylinder", 20, "mocap", faults=[SensorDropout(start=4.5)])
+    assert not r.success and r.failure_code == "sensor_dropout" and r.tree_status == "FAILURE"
+
+
+def test_stuck_joint_during_alignment_fails(lib, arm_poses):
+    r = episode(lib, arm_poses, "cylinder", 40, "mocap", faults=[StuckJoint(start=0.2, joint=4)])
+    assert not r.success and r.failure_code in ("motion_failed", "timeout")
+
+
+def test_noise_burst_at_estimation_is_refused_or_survived(lib, arm_poses):
+    r = episode(lib, arm_poses, "cylinder", 20, "pca", faults=[NoiseBurst(start=0.0, duration=0.05, std=0.3)])
+    # heavy noise: either the baseline refuses the image or its estimate is good enough to place
+    assert r.success or r.failure_code in ("low_confidence", "invalid_input")
+
+
+def test_object_slip_after_estimation_is_caught_by_physics(lib, arm_poses):
+    r = episode(lib, arm_poses, "cuboid", 0, "mocap", faults=[ObjectSlip(start=0.5, angle=0.6)])
+    assert not r.success  # the estimate is stale: the object must not be judged upright
+
+
+def test_example_task_tree_runs_end_to_end(lib, arm_poses):
+    from trees.examples import create_handover_place_task
+
+    res = episode(lib, arm_poses, "cylinder", 25, "tactile", namespace="/task/place",
+                  build_tree=lambda robot: create_handover_place_task("/task/place", "tactile"))
+    assert res.tree_status == "SUCCESS" and res.success, res.failure_message
