@@ -18,8 +18,8 @@ from motion.description import (
     FT_JOINT,
     GRIPPER_LINKS,
     PAD_LINKS,
-    TCP_FRAME,
-    WRIST_FRAME,
+    PALM_LINK,
+    TCP_FROM_PALM,
     tiago_myrmex_urdf,
 )
 from motion.rotation import axis_angle
@@ -96,10 +96,11 @@ class SimWorld:
         p.setTimeStep(config.time_step, physicsClientId=c)
         p.setPhysicsEngineParameter(numSolverIterations=config.solver_iterations, physicsClientId=c)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
+        # merging TIAGo's ~27 fixed links makes a physics step 2.7x cheaper (0.13 -> 0.05 ms measured)
         with c_stdout_to_stderr(discard=True):  # TIAGo's antenna links warn about inertia
             self.robot = p.loadURDF(
-                str(tiago_myrmex_urdf()), useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
-                physicsClientId=c,
+                str(tiago_myrmex_urdf()), useFixedBase=True,
+                flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_MERGE_FIXED_LINKS, physicsClientId=c,
             )
         self.joint_index: dict[str, int] = {}
         self.link_index: dict[str, int] = {}
@@ -110,10 +111,9 @@ class SimWorld:
         self.arm = [self.joint_index[n] for n in ARM_JOINTS]
         self.fingers = [self.joint_index[n] for n in FINGER_JOINTS]
         self.pads = [self.link_index[n] for n in PAD_LINKS]
-        self.tcp = self.link_index[TCP_FRAME]
-        self.wrist = self.link_index[WRIST_FRAME]
+        self.palm = self.link_index[PALM_LINK]  # G = palm frame + TCP_FROM_PALM along z (merged link)
         self.ft_joint = self.joint_index[FT_JOINT]
-        gripper = {self.link_index[n] for n in GRIPPER_LINKS}
+        gripper = {self.link_index[n] for n in GRIPPER_LINKS if n in self.link_index}
         for link in [-1, *range(p.getNumJoints(self.robot, physicsClientId=c))]:
             if link not in gripper:
                 p.setCollisionFilterGroupMask(self.robot, link, 0, 0, physicsClientId=c)
@@ -126,6 +126,7 @@ class SimWorld:
         for j in range(p.getNumJoints(self.robot, physicsClientId=c)):
             p.setJointMotorControl2(self.robot, j, p.VELOCITY_CONTROL, force=0, physicsClientId=c)
         p.enableJointForceTorqueSensor(self.robot, self.ft_joint, True, physicsClientId=c)
+        self._ft_lock()
         # the fingers are coupled like TIAGo's (mimic joint): a gear constraint keeps them symmetric
         gear = p.createConstraint(
             self.robot, self.fingers[0], self.robot, self.fingers[1], jointType=p.JOINT_GEAR,
@@ -148,6 +149,10 @@ class SimWorld:
         self.arm_target = self.arm_positions()
         self.arm_target_vel = np.zeros(len(self.arm))
         self.hold_arm(self.arm_target)
+
+    def _ft_lock(self) -> None:
+        p.setJointMotorControl2(self.robot, self.ft_joint, p.POSITION_CONTROL, targetPosition=0.0, force=1000.0,
+                                positionGain=1.0, velocityGain=1.0, physicsClientId=self.cid)
 
     # ---- lifecycle -------------------------------------------------------------------------
     def close(self) -> None:
@@ -222,9 +227,10 @@ class SimWorld:
         return quat_to_R(s[5]), np.array(s[4])
 
     def tcp_pose(self) -> np.ndarray:
-        R, t = self.link_pose(self.tcp)
+        """T_WG: the palm frame moved TCP_FROM_PALM along its z axis (G shares the palm's axes)."""
+        R, t = self.link_pose(self.palm)
         T = np.eye(4)
-        T[:3, :3], T[:3, 3] = R, t
+        T[:3, :3], T[:3, 3] = R, t + TCP_FROM_PALM * R[:, 2]
         return T
 
     # ---- object ----------------------------------------------------------------------------

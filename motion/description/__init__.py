@@ -24,7 +24,8 @@ PAD_LINKS: tuple[str, str] = ("gripper_left_finger_link", "gripper_right_finger_
 TCP_FRAME = "gripper_tcp_link"
 WRIST_FRAME = "wrist_ft_link"
 FT_JOINT = "gripper_ft_joint"
-GRIPPER_LINKS: tuple[str, ...] = ("gripper_base_link", *PAD_LINKS, TCP_FRAME)
+PALM_LINK = "gripper_base_link"
+GRIPPER_LINKS: tuple[str, ...] = (PALM_LINK, *PAD_LINKS, TCP_FRAME)
 
 PAD_SIZE = 0.08  # m, square sensing surface
 PAD_TAXELS = 16

@@ -4,7 +4,7 @@
     z_G: approach, out of the palm towards the fingertips
     y_G: closing direction, from the right pad towards the left pad
     x_G = y_G x z_G
-  gripper_ft_joint is the wrist force/torque sensor joint (fixed).
+  gripper_ft_joint is the wrist force/torque sensor joint (zero travel).
   Each finger joint value q (m) is the distance from G's y=0 plane to that pad's contact surface,
   so the opening between the pads is q_left + q_right.
   Pads: 80 x 80 mm sensing surface, 16 x 16 taxels at 5 mm pitch, centred on the pad.
@@ -16,9 +16,13 @@
     <material name="gripper_grey"><color rgba="0.35 0.35 0.38 1"/></material></visual>
   <collision><origin xyz="0 0 0.015"/><geometry><box size="0.09 0.13 0.03"/></geometry></collision>
 </link>
-<joint name="gripper_ft_joint" type="fixed">
+<!-- The wrist F/T joint is a revolute joint with zero travel (held by a stiff motor in simulation)
+     rather than a fixed one, so that pybullet keeps it when it merges fixed links for speed. -->
+<joint name="gripper_ft_joint" type="revolute">
   <parent link="wrist_ft_tool_link"/><child link="gripper_base_link"/>
   <origin rpy="0 1.5707963267948966 0" xyz="0 0 0"/>
+  <axis xyz="0 0 1"/>
+  <limit lower="0.0" upper="0.0" effort="1000" velocity="0.0"/>
 </joint>
 <link name="gripper_left_finger_link">
   <inertial><origin xyz="0 0.004 0"/><mass value="0.05"/>

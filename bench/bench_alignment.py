@@ -1,0 +1,58 @@
+"""Planning one alignment (feasibility + 20-seed IK + kept-in-place path + TOPP-RA) for random
+feasible corrective rotations of 0-80 deg from the five evaluation placing poses: median and p95
+time, success rate, and the TCP drift of both path kinds. Budget (DESIGN.md): < 50 ms median.
+
+    .venv/bin/python bench/bench_alignment.py [N]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from motion.alignment import AlignmentOptions, check_object_below_wrist, plan_alignment, tcp_drift
+from motion.errors import InfeasibleTargetError, MotionError
+from motion.kinematics import RobotModel
+from motion.rotation import Z, axis_angle, corrective_rotation
+from sim_harness.scenario import evaluation_arm_poses
+
+
+def main(n: int = 100) -> None:
+    model = RobotModel()
+    poses = [np.array(p.q) for p in evaluation_arm_poses()]
+    rng = np.random.default_rng(0)
+    times, ok, infeasible, drift = [], 0, 0, {"kept_in_place": [], "joint_line": []}
+    tried = 0
+    while tried < n:
+        q = poses[tried % len(poses)]
+        R_WG = model.tcp_pose(q)[:3, :3]
+        zp = axis_angle(rng.normal(size=3), np.radians(rng.uniform(0, 80))) @ (R_WG.T @ Z)
+        try:
+            check_object_below_wrist(R_WG @ corrective_rotation(zp, R_WG))
+        except InfeasibleTargetError:
+            infeasible += 1
+            continue
+        tried += 1
+        t = time.perf_counter()
+        try:
+            plan = plan_alignment(model, q, zp)
+            times.append(time.perf_counter() - t)
+            ok += 1
+            drift["kept_in_place"].append(tcp_drift(model, plan.trajectory))
+            line = plan_alignment(model, q, zp, AlignmentOptions(path="joint_line"))
+            drift["joint_line"].append(tcp_drift(model, line.trajectory))
+        except MotionError:
+            times.append(time.perf_counter() - t)
+    t = np.array(times) * 1e3
+    print(f"alignment planning over {n} feasible targets ({infeasible} infeasible ones rejected before IK)")
+    print(f"  time: median {np.median(t):.1f} ms  p95 {np.percentile(t, 95):.1f} ms")
+    print(f"  success: {ok}/{n} = {100 * ok / n:.0f} %")
+    for k, v in drift.items():
+        v = np.array(v) * 1e3
+        print(f"  TCP drift, {k:13s}: median {np.median(v):.1f} mm  p95 {np.percentile(v, 95):.1f} mm  max {v.max():.1f} mm")
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 100)

@@ -1,0 +1,72 @@
+"""Tick overhead of the PlaceByTouch subtree (fake robot whose calls cost ~nothing, so the time is
+the tree's and the behaviours' own) and the real-time factor of simulated episodes.
+Budgets (DESIGN.md): < 0.2 ms per tick; >= 5x real time.
+
+    .venv/bin/python bench/bench_skill.py
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import py_trees
+
+sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
+
+from fakes import FakeRobot  # noqa: E402
+
+from place_skill.executor import InlineExecutor  # noqa: E402
+from sim_harness.episode import run_episode  # noqa: E402
+from sim_harness.objects import load_objects  # noqa: E402
+from sim_harness.scenario import InHandPose, evaluation_arm_poses  # noqa: E402
+from trees import create_place_by_touch  # noqa: E402
+
+
+class CheapRobot(FakeRobot):
+    """Pre-computed tactile frame, so a tick measures the tree, not image synthesis."""
+
+    def __init__(self):
+        super().__init__(contact_torso=None)
+        self._img = super().tactile()
+
+    def tactile(self):
+        return self._img
+
+
+def tick_overhead() -> None:
+    robot = CheapRobot()
+    root = create_place_by_touch(estimator="pca", lower_timeout=1e6)
+    py_trees.trees.setup(root, robot=robot, executor=InlineExecutor())
+    for _ in range(2000):  # through estimate + align into the descent
+        root.tick_once()
+        robot.advance(0.01)
+        if len(robot.executed) == 2:
+            break
+    assert root.status.name == "RUNNING" and root.tip().name == "LowerUntilContact", root.tip().name
+    ts = []
+    for _ in range(2000):
+        t = time.perf_counter()
+        root.tick_once()
+        ts.append(time.perf_counter() - t)
+        robot.t += 0.0001
+    print(f"subtree tick during the descent (contact detector running): median {np.median(ts) * 1e3:.3f} ms  "
+          f"p95 {np.percentile(ts, 95) * 1e3:.3f} ms")
+
+
+def real_time_factor() -> None:
+    lib = load_objects()
+    poses = evaluation_arm_poses()
+    for name, est, theta in (("cylinder", "tactile", 30), ("cuboid", "tactile", -40), ("pringles", "pca", 60)):
+        py_trees.blackboard.Blackboard.clear()
+        res, h = run_episode(None, lib[name], poses[1], InHandPose(np.radians(theta)), estimator=est, seed=1)
+        h.world.close()
+        print(f"episode {name:9s} {est:8s}: success={res.success}  sim {res.sim_time:.1f} s in {res.wall_time:.2f} s wall "
+              f"-> {res.sim_time / res.wall_time:.1f}x real time")
+
+
+if __name__ == "__main__":
+    tick_overhead()
+    real_time_factor()
