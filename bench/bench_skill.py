@@ -59,12 +59,14 @@ def tick_overhead() -> None:
 def real_time_factor() -> None:
     lib = load_objects()
     poses = evaluation_arm_poses()
-    for name, est, theta in (("cylinder", "tactile", 30), ("cuboid", "tactile", -40), ("pringles", "pca", 60)):
+    runs = (("cylinder", "tactile", 30), ("cylinder", "tactile", 30), ("cuboid", "tactile", -40), ("pringles", "pca", 60))
+    for i, (name, est, theta) in enumerate(runs):
         py_trees.blackboard.Blackboard.clear()
         res, h = run_episode(None, lib[name], poses[1], InHandPose(np.radians(theta)), estimator=est, seed=1)
         h.world.close()
+        first = " (first: includes loading torch, models, imports)" if i == 0 else ""
         print(f"episode {name:9s} {est:8s}: success={res.success}  sim {res.sim_time:.1f} s in {res.wall_time:.2f} s wall "
-              f"-> {res.sim_time / res.wall_time:.1f}x real time")
+              f"-> {res.sim_time / res.wall_time:.1f}x real time{first}")
 
 
 if __name__ == "__main__":

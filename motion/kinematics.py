@@ -130,3 +130,14 @@ class RobotModel:
             self.model, self.data, self.tcp_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
         return self.data.oMf[self.tcp_id].homogeneous, J
+
+
+_DEFAULT: RobotModel | None = None
+
+
+def default_model() -> RobotModel:
+    """The TIAGo + Myrmex model, built once per process (parsing the URDF costs ~0.2 s)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = RobotModel()
+    return _DEFAULT

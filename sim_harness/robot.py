@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from motion.description import FINGER_OPEN
-from motion.kinematics import RobotModel
+from motion.kinematics import RobotModel, default_model
 from motion.trajectory import JointTrajectory
 from place_skill.robot import MotionState
 from sim_harness.world import SimWorld
@@ -18,7 +18,7 @@ class PybulletRobot:
 
     def __init__(self, world: SimWorld, kinematics: RobotModel | None = None, tracking_tolerance: float = 0.05):
         self.world = world
-        self.kinematics = kinematics or RobotModel()
+        self.kinematics = kinematics or default_model()
         self.tracking_tolerance = tracking_tolerance
         self._traj: JointTrajectory | None = None
         self._t0 = 0.0

@@ -17,7 +17,7 @@ import numpy as np
 from motion import ik
 from motion.description import FINGER_OPEN, TCP_FROM_PALM
 from motion.errors import IKNotConvergedError
-from motion.kinematics import RobotModel
+from motion.kinematics import RobotModel, default_model
 from motion.rotation import axis_angle
 from sim_harness.objects import ObjectSpec
 from sim_harness.world import SimWorld
@@ -46,9 +46,8 @@ def gripper_rotation(pitch: float, yaw: float, roll: float) -> np.ndarray:
     return np.column_stack([np.cross(y, z), y, z])
 
 
-@lru_cache(maxsize=1)
 def planning_model() -> RobotModel:
-    return RobotModel()
+    return default_model()
 
 
 def solve_arm_pose(position, pitch: float, yaw: float, roll: float, torso: float = 0.30) -> ArmPose:
