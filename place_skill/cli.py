@@ -159,6 +159,32 @@ def cmd_demo(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_evaluate(a: argparse.Namespace) -> int:
+    import estimators
+    from sim_harness.evaluate import evaluate
+    from sim_harness.objects import ObjectFileError, select_objects
+
+    methods = [m.strip() for m in a.methods.split(",") if m.strip()]
+    unknown = [m for m in methods if m not in estimators.available()]
+    if unknown or not methods:
+        print(f"error: unknown method(s) {unknown}; available: {', '.join(estimators.available())}", file=sys.stderr)
+        return 2
+    try:
+        objects = select_objects(a.objects)
+    except ObjectFileError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    command = " ".join(["place-by-touch", "evaluate", "--objects", a.objects, "--methods", a.methods,
+                        "--trials", str(a.trials), "--workers", str(a.workers), "--seed", str(a.seed), "--out", str(a.out)])
+    res = evaluate(objects, methods, a.trials, a.workers, a.seed, a.out,
+                   a.objects if a.objects.endswith((".yaml", ".yml")) else None, not a.no_progress, command)
+    lines = [f"{m:11s} success {100 * s['success_rate']:5.1f} %  mean angular error "
+             + ("-" if s["mean_angular_error"] is None else f"{s['mean_angular_error']:.3f} rad")
+             for m, s in res["methods"].items()]
+    _emit(res, a.json, "\n".join(lines) + f"\nwrote {a.out}/report.md, trials.csv, results.png in {res['wall_time_s']} s")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="place-by-touch", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -196,6 +222,17 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", type=Path, default=Path("out/demo"))
     d.add_argument("--json", action="store_true")
     d.set_defaults(func=cmd_demo)
+
+    e = sub.add_parser("evaluate", help="the paper's placing protocol in simulation (Tables II, III)")
+    e.add_argument("--objects", default="train", help="train | unseen | all | a comma list | FILE.yaml")
+    e.add_argument("--methods", default="mocap,tactile,tactile_ft,ft,pca,hough")
+    e.add_argument("--trials", type=int, default=20, help="per object and method (5 arm poses x 4 in-hand poses)")
+    e.add_argument("--workers", type=int, default=2)
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--out", type=Path, default=Path("out/eval"))
+    e.add_argument("--json", action="store_true")
+    e.add_argument("--no-progress", action="store_true")
+    e.set_defaults(func=cmd_evaluate)
     return ap
 
 

@@ -36,7 +36,6 @@ from sim_harness.tactile import (
     ray_gaps,
 )
 
-GEAR_MAX_FORCE = 200.0  # N, the finger coupling constraint
 __all__ = ["SimConfig", "SimWorld", "R_to_quat", "quat_to_R", "p"]
 
 
@@ -127,12 +126,6 @@ class SimWorld:
             p.setJointMotorControl2(self.robot, j, p.VELOCITY_CONTROL, force=0, physicsClientId=c)
         p.enableJointForceTorqueSensor(self.robot, self.ft_joint, True, physicsClientId=c)
         self._ft_lock()
-        # the fingers are coupled like TIAGo's (mimic joint): a gear constraint keeps them symmetric
-        gear = p.createConstraint(
-            self.robot, self.fingers[0], self.robot, self.fingers[1], jointType=p.JOINT_GEAR,
-            jointAxis=[0, 1, 0], parentFramePosition=[0, 0, 0], childFramePosition=[0, 0, 0], physicsClientId=c,
-        )
-        p.changeConstraint(gear, gearRatio=-1, maxForce=GEAR_MAX_FORCE, erp=0.2, physicsClientId=c)
         tx, ty = config.table_center
         sx, sy = config.table_size
         th = config.table_height
@@ -145,6 +138,10 @@ class SimWorld:
         self.primitives: list[Primitive] = []
         self._pad_pts = [pad_points(sensor.supersample, s) for s in (+1, -1)]
         self.ft_tare = np.zeros(6)
+        self._grip_force: float | None = None
+        self._grip_speed = 0.05
+        self._open: list | None = None
+        self._grip_prev: tuple[float, float] | None = None
         self.time = 0.0
         self.arm_target = self.arm_positions()
         self.arm_target_vel = np.zeros(len(self.arm))
@@ -168,8 +165,37 @@ class SimWorld:
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
+            if self._grip_force is not None:
+                self._grip_control()
+            elif self._open is not None:
+                self._open_control()
             p.stepSimulation(physicsClientId=self.cid)
         self.time += n * self.config.time_step
+
+    def _open_control(self) -> None:
+        target, goal, speed, force = self._open
+        step = speed * self.config.time_step
+        target = np.minimum(goal, target + step) if np.all(target <= goal) else np.maximum(goal, target - step)
+        self._open[0] = target
+        p.setJointMotorControlArray(
+            self.robot, self.fingers, p.POSITION_CONTROL, targetPositions=list(target), forces=[force, force],
+            positionGains=[0.2, 0.2], velocityGains=[1.0, 1.0], physicsClientId=self.cid,
+        )
+
+    def _grip_control(self) -> None:
+        """Software mimic coupling of the fingers (TIAGo's fingers are coupled): the velocity motors
+        close both fingers with the grip force, and a spring-damper on the difference of the finger
+        positions pushes the pair back to the palm's centre line, with the reaction on the palm.
+        The squeeze stays at the grip force and an off-axis load shifts the pair by load / 3000 N/m.
+        (pybullet's JOINT_GEAR constraint, tried first, added up to 15 N of squeeze.)"""
+        (ql, _, _, _), (qr, _, _, _) = p.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)
+        prev = self._grip_prev if self._grip_prev is not None else (ql, qr)
+        e, de = ql - qr, ((ql - qr) - (prev[0] - prev[1])) / self.config.time_step
+        self._grip_prev = (ql, qr)
+        f = -(3000.0 * e + 20.0 * de)  # along +y of the finger frames (= +y_G)
+        for link in self.pads:
+            p.applyExternalForce(self.robot, link, [0.0, f, 0.0], [0.0, 0.0, 0.0], p.LINK_FRAME, physicsClientId=self.cid)
+        p.applyExternalForce(self.robot, self.palm, [0.0, -2.0 * f, 0.0], [0.0, 0.0, 0.15], p.LINK_FRAME, physicsClientId=self.cid)
 
     def set_gravity(self, on: bool) -> None:
         p.setGravity(0, 0, -9.81 if on else 0.0, physicsClientId=self.cid)
@@ -182,7 +208,7 @@ class SimWorld:
         for j in self.fingers:
             p.resetJointState(self.robot, j, fingers, 0.0, physicsClientId=self.cid)
         self.hold_arm(q)
-        self.open_fingers()
+        self.open_fingers(fingers)
 
     def hold_arm(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Position-control torso+arm towards q (with feed-forward velocity qd)."""
@@ -207,19 +233,20 @@ class SimWorld:
         return np.array([s[0] for s in p.getJointStates(self.robot, self.fingers, physicsClientId=self.cid)])
 
     def close_fingers(self, force: float, speed: float = 0.05) -> None:
-        """Force control: each finger closes at ``speed`` until it pushes with ``force`` N."""
+        """Force control: the fingers close at ``speed`` until each pushes with ``force`` N."""
         p.setJointMotorControlArray(
             self.robot, self.fingers, p.VELOCITY_CONTROL, targetVelocities=[-speed, -speed],
             forces=[force, force], physicsClientId=self.cid,
         )
+        self._grip_force, self._grip_speed, self._open = float(force), float(speed), None
+        self._grip_prev = None
 
     def open_fingers(self, opening: float = FINGER_OPEN, force: float = 40.0, speed: float = 0.03) -> None:
-        """Open to ``opening`` per finger at most ``speed`` m/s (a fast opening kicks a standing object)."""
-        for j in self.fingers:
-            p.setJointMotorControl2(
-                self.robot, j, p.POSITION_CONTROL, targetPosition=opening, force=force, positionGain=0.05,
-                velocityGain=1.0, maxVelocity=speed, physicsClientId=self.cid,
-            )
+        """Open to ``opening`` per finger at ``speed`` m/s (a fast opening kicks a standing object):
+        the position target ramps from the current opening."""
+        self._grip_force = None
+        q = self.finger_positions()
+        self._open = [q.copy(), float(opening), float(speed), float(force)]
 
     def link_pose(self, link: int) -> tuple[np.ndarray, np.ndarray]:
         """(R_WL, p_WL) of a robot link's URDF frame."""

@@ -9,7 +9,7 @@ objects:
   - {name: pringles, set: unseen, shape: cylinder, radius: 0.0375, height: 0.23, mass: 0.20, friction: 0.8}
   - {name: glue_bottle, set: unseen, shape: cylinder, radius: 0.018, height: 0.13, mass: 0.08, friction: 0.9}
   - {name: tabasco, set: unseen, shape: box, size: [0.035, 0.035, 0.11], mass: 0.09, friction: 0.8}
-  - {name: mallow_pop, set: unseen, shape: cylinder, radius: 0.03, height: 0.14, mass: 0.06, friction: 0.9}
+  - {name: mallow_pop, set: unseen, shape: box, size: [0.06, 0.045, 0.14], mass: 0.06, friction: 0.9}
   - {name: cheez_it, set: unseen, shape: box, size: [0.16, 0.06, 0.21], mass: 0.30, friction: 0.8}
   - {name: shampoo, set: unseen, shape: box, size: [0.08, 0.045, 0.19], mass: 0.25, friction: 0.7}
   - {name: lipstick, set: unseen, shape: cylinder, radius: 0.011, height: 0.08, mass: 0.03, friction: 0.9}
