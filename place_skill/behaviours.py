@@ -317,7 +317,7 @@ class LowerUntilContact(PhaseBehaviour):
         tactile = self.robot.tactile()
         if tactile is None:
             return self.fail(FailureCode.SENSOR_DROPOUT, "tactile stream lost during the descent")
-        if self.detector.update(tactile):
+        if self.detector.update(tactile, self.robot.now()):
             self.robot.stop()
             self._moving = False
             q = self.robot.joint_positions()

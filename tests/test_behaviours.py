@@ -201,5 +201,9 @@ def test_contact_detector_no_false_contact_in_free_air_and_fires_on_contact():
         assert not det.update(sensor.read(base))
     fired = [det.update(sensor.read(base * 1.3)) for _ in range(5)]
     assert any(fired)
+    # a slow creep of the grasp (0.01 per second) is tracked, not reported
+    det = ContactDetector(ContactConfig())
+    creep = [det.update(sensor.read(base * (1 + 0.2 * k / 1000)), k * 0.01) for k in range(1000)]
+    assert not any(creep)
     with pytest.raises(ValueError):
         ContactConfig(threshold=0)
