@@ -39,6 +39,7 @@ models: setup
 	$(BIN)/place-by-touch collect --objects cylinder,cuboid --samples 1600 --workers 2 --seed 0 --out $(OUT)/train_1600.npz
 	$(BIN)/place-by-touch train --data $(OUT)/train_1600.npz --variant all --epochs 40 --seed 0 --out estimators/models --table docs/table1.md
 	mv estimators/models/*_loss.png docs/ 2>/dev/null || true
+	$(BIN)/python tests/data/make_recorded_samples.py $(OUT)/train_1600.npz
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

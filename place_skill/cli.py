@@ -185,6 +185,17 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ros(a: argparse.Namespace) -> int:
+    ros_args = ["--ros-args", *a.ros_args] if a.ros_args else None
+    if a.which == "skill":
+        from place_skill.ros.skill_node import main as skill_main
+
+        return skill_main(ros_args)
+    from sim_harness.ros_sim_node import main as sim_main
+
+    return sim_main(ros_args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="place-by-touch", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -233,6 +244,11 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--json", action="store_true")
     e.add_argument("--no-progress", action="store_true")
     e.set_defaults(func=cmd_evaluate)
+
+    r = sub.add_parser("ros", help="ROS 2 nodes: the skill, or the simulator as a robot")
+    r.add_argument("which", choices=["skill", "sim"])
+    r.add_argument("ros_args", nargs=argparse.REMAINDER, help="after --ros-args: -p name:=value, -r from:=to")
+    r.set_defaults(func=cmd_ros)
     return ap
 
 

@@ -140,7 +140,7 @@ def report_markdown(rows: list[dict], summary: dict, sets: dict[str, str], comma
             if group != "user":
                 paper = [PAPER.get(o, {}).get(m) for o in objs]
                 if any(paper):
-                    out.append(f"| | paper | " + " | ".join(_paper_cell(v) for v in paper) + f" | {_paper_cell(PAPER_AVERAGE[group].get(m))} |")
+                    out.append("| | paper | " + " | ".join(_paper_cell(v) for v in paper) + f" | {_paper_cell(PAPER_AVERAGE[group].get(m))} |")
     codes: dict[str, dict[str, int]] = {}
     for r in rows:
         if not r["success"]:

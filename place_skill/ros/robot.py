@@ -1,0 +1,173 @@
+"""RosRobot: the Robot protocol over ROS 2 topics with standard messages.
+
+In: ``sensor_msgs/JointState``, one ``sensor_msgs/Image`` (16x16, 32FC1, [0, 1]) per pad,
+``geometry_msgs/WrenchStamped`` (tared, in G), optionally ``geometry_msgs/PoseStamped`` of the
+object's placing frame from a motion-capture system (and, in simulation, ground truth).
+Out: ``trajectory_msgs/JointTrajectory`` to the arm+torso controller and to the gripper controller.
+Sensor streams use the sensor-data QoS; a message older than ``max_age`` counts as missing.
+Callbacks only store the latest message; nothing here blocks the executor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image, JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from motion.description import FINGER_JOINTS, FINGER_OPEN
+from motion.kinematics import RobotModel, default_model
+from motion.trajectory import JointTrajectory as Trajectory
+from place_skill.robot import MotionState
+from place_skill.ros.conversions import image_to_pad, pose_to_R, trajectory_to_msg, wrench_to_array
+
+
+@dataclass(frozen=True)
+class RosTopics:
+    """Topic names (TIAGo-like defaults; remap to your robot's)."""
+
+    joint_states: str = "/joint_states"
+    tactile_left: str = "/tactile/left/image"
+    tactile_right: str = "/tactile/right/image"
+    wrench: str = "/wrist_ft"
+    mocap: str = "/mocap/object_pose"
+    ground_truth: str = ""  # simulation only: PoseStamped of the placing frame
+    arm_command: str = "/arm_torso_controller/joint_trajectory"
+    gripper_command: str = "/gripper_controller/joint_trajectory"
+
+
+class RosRobot:
+    def __init__(self, node: Node, topics: RosTopics = RosTopics(), kinematics: RobotModel | None = None,
+                 max_age: float = 0.1, gripper_open: float = FINGER_OPEN, gripper_open_time: float = 1.0,
+                 tracking_tolerance: float = 0.05):
+        self.node = node
+        self.topics = topics
+        self.kinematics = kinematics or default_model()
+        self.max_age = max_age
+        self.gripper_open_target = gripper_open
+        self.gripper_open_time = gripper_open_time
+        self.tracking_tolerance = tracking_tolerance
+        self._latest: dict[str, tuple[float, object]] = {}
+        self._errors: dict[str, str] = {}
+        q = qos_profile_sensor_data
+        node.create_subscription(JointState, topics.joint_states, lambda m: self._store("joints", m), q)
+        node.create_subscription(Image, topics.tactile_left, lambda m: self._store("left", m), q)
+        node.create_subscription(Image, topics.tactile_right, lambda m: self._store("right", m), q)
+        node.create_subscription(WrenchStamped, topics.wrench, lambda m: self._store("wrench", m), q)
+        if topics.mocap:
+            node.create_subscription(PoseStamped, topics.mocap, lambda m: self._store("mocap", m), q)
+        if topics.ground_truth:
+            node.create_subscription(PoseStamped, topics.ground_truth, lambda m: self._store("truth", m), q)
+        self._arm_pub = node.create_publisher(JointTrajectory, topics.arm_command, 10)
+        self._grip_pub = node.create_publisher(JointTrajectory, topics.gripper_command, 10)
+        self._traj: Trajectory | None = None
+        self._t0 = 0.0
+        self._state, self._why = MotionState.IDLE, ""
+        self._open_since: float | None = None
+        self.arrivals: dict[str, float] = {}
+
+    # -- storage ----------------------------------------------------------------------------
+    def _store(self, key: str, msg) -> None:
+        t = self.now()
+        self._latest[key] = (t, msg)
+        self.arrivals[key] = t
+
+    def _fresh(self, key: str):
+        item = self._latest.get(key)
+        if item is None or self.now() - item[0] > self.max_age:
+            return None
+        return item[1]
+
+    # -- Robot protocol ---------------------------------------------------------------------
+    def now(self) -> float:
+        return self.node.get_clock().now().nanoseconds * 1e-9
+
+    def _joint_map(self) -> dict[str, float] | None:
+        msg = self._fresh("joints")
+        if msg is None:
+            return None
+        return dict(zip(msg.name, msg.position, strict=False))
+
+    def joint_positions(self) -> np.ndarray | None:
+        m = self._joint_map()
+        if m is None or any(n not in m for n in self.kinematics.joint_names):
+            return None
+        return np.array([m[n] for n in self.kinematics.joint_names], dtype=float)
+
+    def tactile(self) -> np.ndarray | None:
+        left, right = self._fresh("left"), self._fresh("right")
+        if left is None or right is None:
+            return None
+        try:
+            return np.stack([image_to_pad(left), image_to_pad(right)])
+        except ValueError as exc:
+            self._errors["tactile"] = str(exc)
+            return None
+
+    def wrench(self) -> np.ndarray | None:
+        msg = self._fresh("wrench")
+        return None if msg is None else wrench_to_array(msg)
+
+    def mocap(self) -> np.ndarray | None:
+        msg = self._fresh("mocap")
+        return None if msg is None else pose_to_R(msg.pose)
+
+    def ground_truth_placing_normal(self) -> np.ndarray | None:
+        msg = self._fresh("truth")
+        return None if msg is None else pose_to_R(msg.pose)[:, 2]
+
+    def execute(self, trajectory: Trajectory) -> None:
+        self._arm_pub.publish(trajectory_to_msg(trajectory))
+        self._traj, self._t0 = trajectory, self.now()
+        self._state, self._why = MotionState.RUNNING, ""
+
+    def motion_state(self) -> tuple[MotionState, str]:
+        if self._state is MotionState.RUNNING and self._traj is not None:
+            t = self.now() - self._t0
+            if t >= self._traj.duration:
+                q = self.joint_positions()
+                if q is not None and np.abs(q - self._traj.positions[-1]).max() <= self.tracking_tolerance:
+                    self._state = MotionState.DONE
+                elif t > self._traj.duration + 2.0:
+                    self._state = MotionState.FAILED
+                    self._why = "controller did not reach the trajectory's end" if q is not None else "no joint states"
+        return self._state, self._why
+
+    def stop(self) -> None:
+        """Replace the running trajectory by a hold at the current positions."""
+        q = self.joint_positions()
+        if q is not None:
+            msg = JointTrajectory()
+            msg.joint_names = list(self.kinematics.joint_names)
+            pt = JointTrajectoryPoint()
+            pt.positions = [float(v) for v in q]
+            pt.velocities = [0.0] * len(q)
+            pt.time_from_start.nanosec = 50_000_000
+            msg.points.append(pt)
+            self._arm_pub.publish(msg)
+        if self._state is MotionState.RUNNING:
+            self._state, self._why = MotionState.STOPPED, "stopped"
+        self._traj = None
+
+    def open_gripper(self) -> None:
+        msg = JointTrajectory()
+        msg.joint_names = list(FINGER_JOINTS)
+        pt = JointTrajectoryPoint()
+        pt.positions = [self.gripper_open_target] * 2
+        pt.time_from_start.sec = int(self.gripper_open_time)
+        pt.time_from_start.nanosec = int((self.gripper_open_time % 1) * 1e9)
+        msg.points.append(pt)
+        self._grip_pub.publish(msg)
+        self._open_since = self.now()
+
+    def gripper_is_open(self) -> bool:
+        if self._open_since is None:
+            return False
+        m = self._joint_map() or {}
+        q = [m.get(n) for n in FINGER_JOINTS]
+        opened = all(v is not None and v > self.gripper_open_target - 0.003 for v in q)
+        return opened or self.now() - self._open_since > self.gripper_open_time + 2.0
