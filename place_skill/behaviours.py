@@ -49,6 +49,7 @@ def new_result(estimator: str) -> dict:
         "failure_message": None,
         "failed_phase": None,
         "phase_times": {},
+        "estimated_at": None,
     }
 
 
@@ -158,6 +159,17 @@ class EstimatePlacingNormal(PhaseBehaviour):
         super().__init__(name, **kw)
         self._cache: dict[str, estimators.Estimator] = {}
 
+    def setup(self, **kwargs) -> None:
+        """Also loads the configured estimator now (a model file takes ~1 s to load with torch), so
+        the first tick does not stall; a failure here is reported again when the phase runs."""
+        super().setup(**kwargs)
+        name = self.param("estimator")
+        if validate_parameter("estimator", name) is None:
+            try:
+                self._estimator(name)
+            except Exception as exc:
+                self.logger.warning(f"estimator {name!r} could not be loaded at setup: {exc}")
+
     def _start(self) -> None:
         self.blackboard.set("result", new_result(str(self.param("estimator"))))
         for k in ("estimate", "correction", "contact", "error", "observation"):
@@ -194,6 +206,7 @@ class EstimatePlacingNormal(PhaseBehaviour):
         self.blackboard.set("estimate", e)
         self.blackboard.set("observation", obs)
         r = self.result()
+        r["estimated_at"] = self.robot.now()
         r["confidence"] = e.confidence
         if e.R_GO is not None:
             r["z_p_G"] = e.z_p_G.tolist()

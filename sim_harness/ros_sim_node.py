@@ -4,14 +4,17 @@ Runs the pybullet world in real time (or ``speed`` times faster), publishes join
 images (sensor_msgs/Image 32FC1), the wrist wrench, the mocap pose of the placing frame (with the
 tracker's noise and dropouts) and its ground truth, and follows trajectory_msgs/JointTrajectory
 commands for arm+torso and gripper like a joint-trajectory controller.
-Services: ``~/handover`` (std_srvs/Trigger) starts a new hand-over with the parameters ``object``,
+Services: ``~/judge`` (std_srvs/Trigger) gives the physics verdict (upright on the table, released);
+``~/handover`` (std_srvs/Trigger) starts a new hand-over with the parameters ``object``,
 ``seed``, ``theta_deg`` (NaN: random) and ``arm_pose``; ``~/drop_tactile`` (std_srvs/SetBool)
 stops or resumes the tactile streams (to test a sensor failure).
 """
 
 from __future__ import annotations
 
+import json
 import math
+from dataclasses import asdict
 
 import numpy as np
 import py_trees
@@ -67,6 +70,7 @@ class SimRobotNode(Node):
         self.create_subscription(JointTrajectory, self.topics.gripper_command, self._on_gripper, 10)
         self.create_service(Trigger, "~/handover", self._on_handover)
         self.create_service(SetBool, "~/drop_tactile", self._on_drop)
+        self.create_service(Trigger, "~/judge", self._on_judge)
         self.tactile_enabled = True
         self.rate = float(self.get_parameter("publish_rate").value)
         speed = float(self.get_parameter("speed").value)
@@ -98,6 +102,18 @@ class SimRobotNode(Node):
             response.success = True
         except Exception as exc:
             response.success, response.message = False, f"{type(exc).__name__}: {exc}"
+        return response
+
+    def _on_judge(self, request, response):
+        """Physics verdict now: success when the object stands upright on the table, released."""
+        from sim_harness.episode import judge
+
+        if self.world.object is None:
+            response.success, response.message = False, "no object"
+            return response
+        v = judge(self.world)
+        response.success = bool(v.success)
+        response.message = json.dumps({k: float(x) for k, x in asdict(v).items()})
         return response
 
     def _on_drop(self, request, response):

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
@@ -54,14 +55,21 @@ class RosRobot:
         self._latest: dict[str, tuple[float, object]] = {}
         self._errors: dict[str, str] = {}
         q = qos_profile_sensor_data
-        node.create_subscription(JointState, topics.joint_states, lambda m: self._store("joints", m), q)
-        node.create_subscription(Image, topics.tactile_left, lambda m: self._store("left", m), q)
-        node.create_subscription(Image, topics.tactile_right, lambda m: self._store("right", m), q)
-        node.create_subscription(WrenchStamped, topics.wrench, lambda m: self._store("wrench", m), q)
+        # sensor callbacks get their own reentrant group: with a multi-threaded executor they keep
+        # arriving while a tree tick runs
+        group = ReentrantCallbackGroup()
+
+        def sub(msg_type, topic, key):
+            node.create_subscription(msg_type, topic, lambda m: self._store(key, m), q, callback_group=group)
+
+        sub(JointState, topics.joint_states, "joints")
+        sub(Image, topics.tactile_left, "left")
+        sub(Image, topics.tactile_right, "right")
+        sub(WrenchStamped, topics.wrench, "wrench")
         if topics.mocap:
-            node.create_subscription(PoseStamped, topics.mocap, lambda m: self._store("mocap", m), q)
+            sub(PoseStamped, topics.mocap, "mocap")
         if topics.ground_truth:
-            node.create_subscription(PoseStamped, topics.ground_truth, lambda m: self._store("truth", m), q)
+            sub(PoseStamped, topics.ground_truth, "truth")
         self._arm_pub = node.create_publisher(JointTrajectory, topics.arm_command, 10)
         self._grip_pub = node.create_publisher(JointTrajectory, topics.gripper_command, 10)
         self._traj: Trajectory | None = None
@@ -69,6 +77,7 @@ class RosRobot:
         self._state, self._why = MotionState.IDLE, ""
         self._open_since: float | None = None
         self.arrivals: dict[str, float] = {}
+        self.last_tactile_arrival: float | None = None  # arrival (s) of the older pad image last read
 
     # -- storage ----------------------------------------------------------------------------
     def _store(self, key: str, msg) -> None:
@@ -103,7 +112,9 @@ class RosRobot:
         if left is None or right is None:
             return None
         try:
-            return np.stack([image_to_pad(left), image_to_pad(right)])
+            out = np.stack([image_to_pad(left), image_to_pad(right)])
+            self.last_tactile_arrival = min(self._latest["left"][0], self._latest["right"][0])
+            return out
         except ValueError as exc:
             self._errors["tactile"] = str(exc)
             return None

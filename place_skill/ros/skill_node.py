@@ -79,6 +79,9 @@ class PlaceSkillNode(Node):
         self._push_parameters()
         self.root: py_trees.behaviour.Behaviour | None = None
         self.running = False
+        import estimators
+
+        estimators.create(self.get_parameter("estimator").value)  # load torch and the model now, not mid-run
         self.last_result: dict | None = None
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
         self.result_pub = self.create_publisher(String, "~/result", latched)
