@@ -52,6 +52,25 @@ def main(n: int = 100) -> None:
     for k, v in drift.items():
         v = np.array(v) * 1e3
         print(f"  TCP drift, {k:13s}: median {np.median(v):.1f} mm  p95 {np.percentile(v, 95):.1f} mm  max {v.max():.1f} mm")
+    # the same targets with the torso locked and no yaw freedom (the paper's formulation)
+    rng = np.random.default_rng(0)
+    locked = AlignmentOptions(lock_torso=True, yaw_fallbacks=())
+    ok_locked, tried = 0, 0
+    while tried < n:
+        q = poses[tried % len(poses)]
+        R_WG = model.tcp_pose(q)[:3, :3]
+        zp = axis_angle(rng.normal(size=3), np.radians(rng.uniform(0, 80))) @ (R_WG.T @ Z)
+        try:
+            check_object_below_wrist(R_WG @ corrective_rotation(zp, R_WG))
+        except InfeasibleTargetError:
+            continue
+        tried += 1
+        try:
+            plan_alignment(model, q, zp, locked)
+            ok_locked += 1
+        except MotionError:
+            pass
+    print(f"  success with the torso locked and no yaw freedom: {ok_locked}/{n} = {100 * ok_locked / n:.0f} %")
 
 
 if __name__ == "__main__":

@@ -36,6 +36,7 @@ from sim_harness.tactile import (
     ray_gaps,
 )
 
+OBJECT_RAY_GROUP = 0x8  # collision group bit of URDF objects, for the tactile ray casts
 __all__ = ["SimConfig", "SimWorld", "R_to_quat", "quat_to_R", "p"]
 
 
@@ -268,6 +269,9 @@ class SimWorld:
         quat = R_to_quat(R_WO)
         if spec.shape == "urdf":
             body = p.loadURDF(str(spec.urdf), list(p_WO), quat, physicsClientId=c)
+            # an extra collision group bit lets the tactile ray casts see only the object
+            for link in range(-1, p.getNumJoints(body, physicsClientId=c)):
+                p.setCollisionFilterGroupMask(body, link, 1 | OBJECT_RAY_GROUP, 0xFFFF, physicsClientId=c)
             self.primitives = []
         else:
             if spec.shape == "cylinder":
@@ -359,7 +363,7 @@ class SimWorld:
         """Gaps by pybullet ray casts (URDF/mesh objects): rays start ``back`` m behind the pad."""
         start = origins - back * direction
         end = origins + 0.05 * direction
-        res = p.rayTestBatch(start.tolist(), end.tolist(), physicsClientId=self.cid)
+        res = p.rayTestBatch(start.tolist(), end.tolist(), collisionFilterMask=OBJECT_RAY_GROUP, physicsClientId=self.cid)
         gaps = np.full(len(origins), np.inf)
         for i, r in enumerate(res):
             if r[0] == self.object:

@@ -169,3 +169,28 @@ def test_mocap_noise_and_dropouts(world, lib, arm_poses):
     assert 0 < drops < 30  # 2 % nominal
     errs = [np.arccos(np.clip((np.trace(truth.T @ r) - 1) / 2, -1, 1)) for r in reads if r is not None]
     assert 0 < np.median(errs) < np.radians(1.0)
+
+
+def test_urdf_object_feels_like_its_primitive_twin(world, arm_poses, tmp_path):
+    """A user URDF object (tactile by pybullet ray casts) gives the same contact band as the
+    analytic cylinder of the same size."""
+    from sim_harness.objects import load_objects
+
+    (tmp_path / "can.urdf").write_text(
+        '<robot name="can"><link name="base"><inertial><mass value="0.1"/>'
+        '<inertia ixx="2e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="3e-5"/></inertial>'
+        '<collision><geometry><cylinder radius="0.0225" length="0.15"/></geometry></collision>'
+        '<visual><geometry><cylinder radius="0.0225" length="0.15"/></geometry></visual></link></robot>'
+    )
+    (tmp_path / "objs.yaml").write_text(
+        "objects: [{name: can, urdf: can.urdf, mass: 0.1, friction: 1.0, grasp_width: 0.045, height: 0.15}]"
+    )
+    can = load_objects(tmp_path / "objs.yaml")["can"]
+    ideal = SensorModel(SensorConfig.ideal())
+    imgs = []
+    for spec in (can, load_objects()["cylinder"]):
+        perform_handover(world, HandOver(spec, arm_poses[0], InHandPose(np.radians(30))))
+        assert not world.primitives or spec.shape != "urdf"
+        imgs.append(ideal.read(world.tactile_forces()))
+    a, b = (_principal_angle(i[0], +1) for i in imgs)
+    assert imgs[0].max() > 0.05 and np.degrees(_line_diff(a, b)) < 3.0

@@ -1,0 +1,91 @@
+"""The evaluation protocol: outputs, determinism, crash handling, user object files."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from sim_harness.evaluate import FIELDS, evaluate, trial_plan
+from sim_harness.objects import select_objects
+
+pytestmark = pytest.mark.slow
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_two_trial_evaluation_writes_csv_and_report_and_is_deterministic(tmp_path, lib):
+    objs = select_objects("cuboid")
+    a = evaluate(objs, ["mocap", "pca"], trials=2, workers=1, seed=5, out=tmp_path / "a", progress=False)
+    rows = _rows(tmp_path / "a" / "trials.csv")
+    assert list(rows[0]) == FIELDS and len(rows) == 4
+    assert {r["method"] for r in rows} == {"mocap", "pca"}
+    # every method met the same situations
+    for t in ("0", "1"):
+        same = [(r["arm_pose"], r["theta_deg"], r["axial"]) for r in rows if r["trial"] == t]
+        assert len(set(same)) == 1
+    report = (tmp_path / "a" / "report.md").read_text()
+    assert "Table II" in report and "| mocap | ours |" in report and "paper" in report
+    assert (tmp_path / "a" / "results.png").stat().st_size > 1000
+    assert set(a["methods"]) == {"mocap", "pca"} and 0 <= a["methods"]["mocap"]["success_rate"] <= 1
+    evaluate(objs, ["mocap", "pca"], trials=2, workers=2, seed=5, out=tmp_path / "b", progress=False)
+    strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time"} for r in rs]  # noqa: E731
+    assert strip(rows) == strip(_rows(tmp_path / "b" / "trials.csv"))
+
+
+def test_trial_plans_depend_on_seed_object_and_index_only(lib):
+    a = trial_plan(lib["cylinder"], 3, 0)
+    assert a == trial_plan(lib["cylinder"], 3, 0)
+    assert a != trial_plan(lib["cylinder"], 3, 1)
+    assert [trial_plan(lib["cylinder"], t, 0)["arm_pose"] for t in range(10)] == [0, 1, 2, 3, 4] * 2
+
+
+def test_a_crashing_trial_is_recorded_and_the_run_continues(tmp_path, monkeypatch):
+    import sim_harness.episode as ep
+
+    real = ep.run_episode
+    calls = {"n": 0}
+
+    def flaky(*a, **k):
+        calls["n"] += 1
+        if calls["n"] == 1:
+            raise RuntimeError("simulated crash")
+        return real(*a, **k)
+
+    monkeypatch.setattr(ep, "run_episode", flaky)
+    res = evaluate(select_objects("cylinder"), ["mocap"], trials=2, workers=1, seed=1, out=tmp_path, progress=False)
+    rows = _rows(tmp_path / "trials.csv")
+    assert rows[0]["failure_code"] == "crash" and "simulated crash" in rows[0]["error"]
+    assert rows[1]["failure_code"] != "crash" and rows[1]["tree_status"]
+    assert res["methods"]["mocap"]["crashes"] == 1
+
+
+def test_user_objects_file_and_bad_file(tmp_path):
+    good = tmp_path / "mine.yaml"
+    good.write_text("objects: [{name: jar, shape: cylinder, radius: 0.03, height: 0.12, mass: 0.15, friction: 0.9}]")
+    r = subprocess.run(
+        [sys.executable, "-m", "place_skill.cli", "evaluate", "--objects", str(good), "--methods", "mocap",
+         "--trials", "1", "--workers", "1", "--out", str(tmp_path / "e"), "--json", "--no-progress"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert list(out["per_object"]) == ["jar"] and "User objects" in (tmp_path / "e" / "report.md").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("objects: [{name: jar, shape: cone, mass: 1, friction: 1}]")
+    r = subprocess.run(
+        [sys.executable, "-m", "place_skill.cli", "evaluate", "--objects", str(bad), "--methods", "mocap", "--trials", "1"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert r.returncode == 2 and "field 'shape' must be one of" in r.stderr
+    r = subprocess.run(
+        [sys.executable, "-m", "place_skill.cli", "evaluate", "--objects", "train", "--methods", "mocap,telepathy"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert r.returncode == 2 and "unknown method" in r.stderr
