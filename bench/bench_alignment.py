@@ -19,14 +19,13 @@ from motion.rotation import Z, axis_angle, corrective_rotation
 from sim_harness.scenario import evaluation_arm_poses
 
 
-def main(n: int = 100) -> None:
-    model = RobotModel()
-    poses = [np.array(p.q) for p in evaluation_arm_poses()]
-    rng = np.random.default_rng(0)
-    times, ok, infeasible, drift = [], 0, 0, {"kept_in_place": [], "joint_line": []}
-    tried = 0
-    while tried < n:
-        q = poses[tried % len(poses)]
+def feasible_targets(model, poses, n: int, seed: int = 0):
+    """n (q, z_p^G) pairs: random 0-80 deg corrections that pass the below-the-wrist check, cycling
+    over the placing poses; also returns how many random draws were infeasible."""
+    rng = np.random.default_rng(seed)
+    out, infeasible = [], 0
+    while len(out) < n:
+        q = poses[len(out) % len(poses)]
         R_WG = model.tcp_pose(q)[:3, :3]
         zp = axis_angle(rng.normal(size=3), np.radians(rng.uniform(0, 80))) @ (R_WG.T @ Z)
         try:
@@ -34,7 +33,16 @@ def main(n: int = 100) -> None:
         except InfeasibleTargetError:
             infeasible += 1
             continue
-        tried += 1
+        out.append((q, zp))
+    return out, infeasible
+
+
+def main(n: int = 100) -> None:
+    model = RobotModel()
+    poses = [np.array(p.q) for p in evaluation_arm_poses()]
+    targets, infeasible = feasible_targets(model, poses, n)
+    times, ok, drift = [], 0, {"kept_in_place": [], "joint_line": []}
+    for q, zp in targets:
         t = time.perf_counter()
         try:
             plan = plan_alignment(model, q, zp)
@@ -52,19 +60,10 @@ def main(n: int = 100) -> None:
     for k, v in drift.items():
         v = np.array(v) * 1e3
         print(f"  TCP drift, {k:13s}: median {np.median(v):.1f} mm  p95 {np.percentile(v, 95):.1f} mm  max {v.max():.1f} mm")
-    # the same targets with the torso locked and no yaw freedom (the paper's formulation)
-    rng = np.random.default_rng(0)
+    # the same targets with the torso locked and no yaw freedom (closer to the paper's formulation)
     locked = AlignmentOptions(lock_torso=True, yaw_fallbacks=())
-    ok_locked, tried = 0, 0
-    while tried < n:
-        q = poses[tried % len(poses)]
-        R_WG = model.tcp_pose(q)[:3, :3]
-        zp = axis_angle(rng.normal(size=3), np.radians(rng.uniform(0, 80))) @ (R_WG.T @ Z)
-        try:
-            check_object_below_wrist(R_WG @ corrective_rotation(zp, R_WG))
-        except InfeasibleTargetError:
-            continue
-        tried += 1
+    ok_locked = 0
+    for q, zp in targets:
         try:
             plan_alignment(model, q, zp, locked)
             ok_locked += 1

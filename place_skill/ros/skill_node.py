@@ -5,7 +5,7 @@
 * ROS parameters (declared with descriptions and ranges) map onto the blackboard: ``estimator``,
   ``contact_threshold``, ``descent_speed``, ``max_travel``, ``retreat_distance``; they are validated
   when set at run time (an unknown estimator or an out-of-range value is refused with a reason).
-  ``tree_rate`` and the per-phase timeouts are read at start-up.
+  ``tree_rate``, ``sensor_max_age``, ``topics.*`` and the per-phase timeouts are read at start-up.
 * ``~/start`` (std_srvs/Trigger) starts a placing run; it answers busy while one runs.
 * Publishes ``/diagnostics`` (diagnostic_msgs/DiagnosticArray: tree status, running behaviour) and
   the last result as JSON on ``~/result`` (std_msgs/String, transient-local, i.e. latched).
@@ -60,6 +60,8 @@ class PlaceSkillNode(Node):
             self.declare_parameter(k, float(getattr(d, k)), ParameterDescriptor(
                 description=text, floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]))
         self.declare_parameter("tree_rate", 100.0, ParameterDescriptor(description="tree tick rate (Hz)", read_only=True))
+        self.declare_parameter("sensor_max_age", 0.1, ParameterDescriptor(
+            description="sensor messages older than this (s) count as missing", read_only=True))
         for k in ("estimate_timeout", "align_timeout", "lower_timeout", "release_timeout"):
             self.declare_parameter(k, float(getattr(d, k)), ParameterDescriptor(description=f"{k} (s)", read_only=True))
         topics = RosTopics()
@@ -70,7 +72,7 @@ class PlaceSkillNode(Node):
         if (why := validate_parameter("estimator", self.get_parameter("estimator").value)) is not None:
             raise ValueError(why)
         self.add_on_set_parameters_callback(self._on_set)
-        self.robot = RosRobot(self, topics)
+        self.robot = RosRobot(self, topics, max_age=float(self.get_parameter("sensor_max_age").value))
         self._writer = py_trees.blackboard.Client(name="ros_parameters", namespace=namespace)
         for k in BLACKBOARD_PARAMETERS:
             self._writer.register_key(k, access=Access.WRITE)
