@@ -39,7 +39,10 @@ class AlignmentOptions:
     """Planner settings. ``waypoint_step`` is the orientation step between path waypoints (rad)."""
 
     n_seeds: int = 20
-    lock_torso: bool = False  # measured: a free torso raises IK success from 85 % to 97 % (keeps G in place)
+    # The torso is the descent axis: moving it during the alignment eats descent travel. Solutions
+    # with the torso locked are tried first; with ``lock_torso`` False the torso may then help
+    # (it raises IK success markedly, see bench/bench_alignment.py).
+    lock_torso: bool = False
     waypoint_step: float = np.radians(5.0)
     min_waypoints: int = 5
     path: PathKind = "kept_in_place"
@@ -56,8 +59,8 @@ class AlignmentOptions:
     dt: float = 0.001
     ik: ik.IKOptions = field(default_factory=ik.IKOptions)
 
-    def ik_options(self) -> ik.IKOptions:
-        if not self.lock_torso:
+    def ik_options(self, lock_torso: bool | None = None) -> ik.IKOptions:
+        if not (self.lock_torso if lock_torso is None else lock_torso):
             return self.ik
         return replace(self.ik, locked=tuple(sorted({*self.ik.locked, 0})))
 
@@ -86,7 +89,8 @@ def _ik_chain(model: RobotModel, q0, R_from, R_to, p0, q_bias_end, steps: int, i
 
 
 def kept_in_place_path(
-    model: RobotModel, q0: np.ndarray, R_target: np.ndarray, q_goal: np.ndarray, opts: AlignmentOptions
+    model: RobotModel, q0: np.ndarray, R_target: np.ndarray, q_goal: np.ndarray, opts: AlignmentOptions,
+    lock_torso: bool | None = None,
 ) -> np.ndarray:
     """Waypoints whose TCP stays at its start position while the orientation follows the geodesic
     from the start to ``R_target``. Tries, in order: a forward IK chain whose posture bias moves
@@ -97,7 +101,7 @@ def kept_in_place_path(
     R0, p0 = T0[:3, :3], T0[:3, 3]
     _, angle = rotation_to_axis_angle(R0.T @ R_target)
     m = max(opts.min_waypoints, int(np.ceil(angle / opts.waypoint_step)))
-    iko = opts.ik_options()
+    iko = opts.ik_options(lock_torso)
     errors = []
     for q_bias, steps in ((q_goal, m), (None, 2 * m)):
         try:
@@ -143,12 +147,14 @@ def plan_alignment(
     # a yaw counts only if both the goal IK and a kept-in-place path to it exist
     wps = None
     kind: PathKind = options.path
-    for yaw in (0.0, *sorted(options.yaw_fallbacks, key=total_turn)):
+    yaws = (0.0, *sorted(options.yaw_fallbacks, key=total_turn))
+    attempts = [(True, y) for y in yaws] + ([] if options.lock_torso else [(False, y) for y in yaws])
+    for locked, yaw in attempts:
         R_try = axis_angle(Z, yaw) @ R_target
         try:
-            multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options())
+            multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options(locked))
             if kind == "kept_in_place":
-                wps = kept_in_place_path(model, q_current, R_try, multi.best.q, options)
+                wps = kept_in_place_path(model, q_current, R_try, multi.best.q, options, locked)
             else:
                 wps = np.linspace(q_current, multi.best.q, 10)  # the paper's straight joint path
         except IKNotConvergedError as exc:

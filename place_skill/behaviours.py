@@ -329,8 +329,14 @@ class LowerUntilContact(PhaseBehaviour):
     def _step(self) -> Status:
         tactile = self.robot.tactile()
         if tactile is None:
-            return self.fail(FailureCode.SENSOR_DROPOUT, "tactile stream lost during the descent")
-        if self.detector.update(tactile, self.robot.now()):
+            age = getattr(self.robot, "age", None)
+            ages = "" if age is None else f" (last pad images {age('left')}, {age('right')} s ago)"
+            return self.fail(FailureCode.SENSOR_DROPOUT, f"tactile stream lost during the descent{ages}")
+        contact = self.detector.update(tactile, self.robot.now())
+        if self.detector.slipped:
+            self._moving = False
+            return self.fail(FailureCode.OBJECT_SLIPPED, f"pad pressure dropped by {-self.detector.last_change.min():.3f}: the object slipped in the grasp")
+        if contact:
             self.robot.stop()
             self._moving = False
             q = self.robot.joint_positions()

@@ -2,8 +2,10 @@
 
 While moving in free air the detector takes the median of each pad's mean pressure over
 ``calibration_samples`` frames as its reference; afterwards it fires when either pad's mean pressure
-differs from its reference by more than ``threshold`` (normalised units) for ``consecutive`` frames
-in a row. The mean over 256 taxels shrinks read noise 16x (0.004 -> 0.00025 at the default sensor
+rises above its reference by more than ``threshold`` (normalised units) for ``consecutive`` frames
+in a row (pressing the object onto the table loads the pads). A drop by more than
+``slip_threshold`` means the object slipped in the grasp (``slipped``): no contact, but not safe to
+go on either. The mean over 256 taxels shrinks read noise 16x (0.004 -> 0.00025 at the default sensor
 noise), so the default threshold sits > 10 sigma above it.
 
 Unlike the authors' fixed reference, the reference then follows slow changes with an exponential
@@ -28,12 +30,15 @@ class ContactConfig:
     consecutive: int = 2
     drift_time_constant: float = 0.05  # s
     sample_period: float = 0.01  # s, used when update() is not given timestamps
+    slip_threshold: float = 0.01  # a drop of a pad's mean pressure this large means the grasp slipped
 
     def __post_init__(self):
         if not (0 < self.threshold < 1):
             raise ValueError(f"contact threshold must lie in (0, 1), got {self.threshold}")
         if self.calibration_samples < 1 or self.consecutive < 1:
             raise ValueError("calibration_samples and consecutive must be >= 1")
+        if not (0 < self.slip_threshold < 1):
+            raise ValueError("slip_threshold must lie in (0, 1)")
         if self.drift_time_constant < 0 or self.sample_period <= 0:
             raise ValueError("drift_time_constant must be >= 0 and sample_period > 0")
 
@@ -47,6 +52,8 @@ class ContactDetector:
         self._cal: list[np.ndarray] = []
         self.reference: np.ndarray | None = None
         self._hits = 0
+        self._slips = 0
+        self.slipped = False
         self._t: float | None = None
         self.last_change = np.zeros(2)
 
@@ -65,9 +72,12 @@ class ContactDetector:
                 self.reference = np.median(self._cal, axis=0)
             return False
         self.last_change = means - self.reference
-        big = np.abs(self.last_change) > self.config.threshold
-        self._hits = self._hits + 1 if np.any(big) else 0
+        rise = self.last_change > self.config.threshold
+        drop = self.last_change < -self.config.slip_threshold
+        self._hits = self._hits + 1 if np.any(rise) else 0
+        self._slips = self._slips + 1 if np.any(drop) else 0
+        self.slipped = self.slipped or self._slips >= self.config.consecutive
         tau = self.config.drift_time_constant
-        if tau > 0 and not np.any(big):
+        if tau > 0 and not np.any(rise | (self.last_change < -self.config.threshold)):
             self.reference = self.reference + (1.0 - np.exp(-dt / tau)) * self.last_change
         return self._hits >= self.config.consecutive

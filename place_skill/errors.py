@@ -18,5 +18,6 @@ class FailureCode(str, Enum):
     LIMITS_VIOLATED = "limits_violated"
     MOTION_FAILED = "motion_failed"  # the robot did not follow the trajectory
     NO_TABLE_CONTACT = "no_table_contact"  # maximum descent travel without contact
+    OBJECT_SLIPPED = "object_slipped"  # the pads' pressure dropped suddenly during the descent
     TIMEOUT = "timeout"
     INTERNAL_ERROR = "internal_error"  # a bug: an exception was caught at the tree boundary

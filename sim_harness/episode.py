@@ -20,6 +20,7 @@ from sim_harness.scenario import ArmPose, HandOver, InHandPose, perform_handover
 from sim_harness.world import SimWorld, p
 
 UPRIGHT_TOLERANCE = np.radians(8.0)
+REST_SPEED = 0.05  # m/s (angular speed weighted by 0.05 m)
 
 
 @dataclass
@@ -33,7 +34,7 @@ class PhysicsVerdict:
 
     @property
     def success(self) -> bool:
-        return self.upright and self.on_table and not self.touching_gripper and abs(self.height_error) < 0.015 and self.speed < 0.05
+        return self.upright and self.on_table and not self.touching_gripper and abs(self.height_error) < 0.015 and self.speed < REST_SPEED
 
 
 def judge(world: SimWorld) -> PhysicsVerdict:
@@ -113,6 +114,10 @@ def run_episode(
     t_start = world.time
     status = harness.run(max_time)
     harness.advance(1.0)
+    for _ in range(20):  # then up to 2 s more until the object is at rest
+        if world.object is None or judge(world).speed < REST_SPEED:
+            break
+        harness.advance(0.1)
     bb = py_trees.blackboard.Blackboard
     result = bb.get(f"{namespace}/result") if bb.exists(f"{namespace}/result") else {}
     result = result or {}

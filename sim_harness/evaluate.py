@@ -46,9 +46,17 @@ def trial_plan(spec, trial: int, seed: int) -> dict:
     rng = np.random.default_rng([seed, zlib.crc32(spec.name.encode()), trial])
     k = trial // N_POSES  # the k-th in-hand pose at this arm pose
     per_pose = 4
-    u = ((k % per_pose) + rng.uniform(0.1, 0.9)) / per_pose
-    theta = -MAX_INHAND_ANGLE + 2 * MAX_INHAND_ANGLE * u
-    return {"arm_pose": trial % N_POSES, "in_hand": sample_in_hand(spec, rng, theta), "episode_seed": int(rng.integers(2**31))}
+    for attempt in range(40):  # an angle of this stratum at which the object fits in the hand
+        lo, hi = (k % per_pose, k % per_pose + 1) if attempt < 20 else (0, per_pose)
+        theta = -MAX_INHAND_ANGLE + 2 * MAX_INHAND_ANGLE * rng.uniform(lo, hi) / per_pose
+        try:
+            in_hand = sample_in_hand(spec, rng, theta)
+            break
+        except ValueError:
+            continue
+    else:
+        raise ValueError(f"{spec.name} fits in the hand at no in-hand angle")
+    return {"arm_pose": trial % N_POSES, "in_hand": in_hand, "episode_seed": int(rng.integers(2**31))}
 
 
 def run_trial(task: tuple) -> dict:

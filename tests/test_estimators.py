@@ -109,6 +109,13 @@ def test_no_contact_and_missing_or_bad_wrench():
         assert e.status is Status.INVALID_INPUT and "NaN" in e.reason
 
 
+def test_network_refuses_a_pad_filling_patch():
+    full = np.full((2, 16, 16), 0.1, np.float32)
+    for name in ("tactile", "tactile_ft"):
+        e = estimators.create(name).estimate(Observation(full, EYE, np.zeros(6)))
+        assert e.status is Status.LOW_CONFIDENCE and "covers" in e.reason
+
+
 def test_mocap_oracle_and_dropout():
     R_WO = axis_angle([1, 2, 3], 0.4)
     R_WG = axis_angle([0, 1, 0], 0.9)

@@ -37,8 +37,19 @@ def test_same_seed_same_episode(lib, arm_poses):
 
 
 def test_sensor_dropout_mid_descent_fails_safely(lib, arm_poses):
-    r = episode(lib, arm_poses, "cylinder", 20, "mocap", faults=[SensorDropout(start=4.5)])
+    seen = {"lower": 0}
+
+    def drop_mid_descent(h, k):
+        tip = h.root.tip()
+        if tip is not None and tip.name == "LowerUntilContact":
+            seen["lower"] += 1
+            if seen["lower"] == 40:  # 0.4 s into the descent: calibrated, still in the air
+                SensorDropout(start=0.0).apply(h)
+
+    r = episode(lib, arm_poses, "cylinder", 20, "mocap", on_tick=[drop_mid_descent])
+    assert seen["lower"] >= 40
     assert not r.success and r.failure_code == "sensor_dropout" and r.tree_status == "FAILURE"
+    assert "descent" in r.failure_message
 
 
 def test_stuck_joint_during_alignment_fails(lib, arm_poses):

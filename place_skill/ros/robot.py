@@ -91,6 +91,11 @@ class RosRobot:
             return None
         return item[1]
 
+    def age(self, key: str) -> float | None:
+        """Seconds since the last message of a stream (joints, left, right, wrench, mocap), or None."""
+        item = self._latest.get(key)
+        return None if item is None else self.now() - item[0]
+
     # -- Robot protocol ---------------------------------------------------------------------
     def now(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9

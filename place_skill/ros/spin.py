@@ -1,4 +1,9 @@
-"""Spin a node until SIGINT/SIGTERM, then stop its motion and shut down cleanly."""
+"""Spin a node until SIGINT/SIGTERM, then stop its motion and shut down cleanly.
+
+A single-threaded ``spin()`` (not a loop of ``spin_once`` calls, which rebuild the wait set every
+time: measured, that starved 350 sensor messages a second until they went stale). Long work (the
+skill's planning) runs on its own worker thread, so callbacks stay short.
+"""
 
 from __future__ import annotations
 
@@ -6,33 +11,36 @@ import signal
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
 def spin_until_signal(node, on_stop: Callable[[], None] | None = None) -> int:
-    executor = MultiThreadedExecutor(num_threads=2)
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
-    stopping = {"flag": False}
+    stopped = {"done": False}
+
+    def stop_once() -> None:
+        if not stopped["done"]:
+            stopped["done"] = True
+            if on_stop is not None:
+                try:
+                    on_stop()  # e.g. publish a hold trajectory while the context is still up
+                except Exception as exc:  # never let cleanup hide the shutdown
+                    node.get_logger().error(f"stopping motion failed: {exc}")
 
     def handler(signum, frame):
-        stopping["flag"] = True
+        stop_once()
+        rclpy.try_shutdown()
 
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
     try:
-        while rclpy.ok() and not stopping["flag"]:
-            executor.spin_once(timeout_sec=0.1)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if on_stop is not None:
-            try:
-                on_stop()
-                executor.spin_once(timeout_sec=0.1)  # let the stop command go out
-            except Exception:  # the context may already be gone
-                pass
+        stop_once()
         executor.shutdown()
         node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        rclpy.try_shutdown()
     return 0
