@@ -343,7 +343,8 @@ class LowerUntilContact(PhaseBehaviour):
             T = gripper_pose(self.robot, q)
             contact = {"time": self.robot.now(), "q": None if q is None else q.tolist(),
                        "tcp_height": None if T is None else float(T[2, 3]),
-                       "pressure_change": self.detector.last_change.tolist()}
+                       "pressure_change": self.detector.last_change.tolist(),
+                       "reference": self.detector.reference.tolist(), "threshold": self.detector.config.threshold}
             self.blackboard.set("contact", contact)
             self.result()["contact_height"] = contact["tcp_height"]
             self.feedback_message = f"contact at TCP height {contact['tcp_height']:.3f} m"
@@ -359,26 +360,58 @@ class LowerUntilContact(PhaseBehaviour):
 
 
 class ReleaseAndRetract(PhaseBehaviour):
-    """Phase 4: open the gripper, then move up by ``retreat_distance``; writes the final result."""
+    """Phase 4: unload, open the gripper, move up by ``retreat_distance``; writes the final result.
+
+    Unloading: the descent stops only once the table pushes back, so the object is pressed onto it;
+    opening the gripper then would let that stored force kick a light object over (measured in
+    simulation for the 30 g lipstick). The torso first rises slowly until both pads' mean pressure is
+    back within half the contact threshold of its free-air reference (at most ``unload_travel``)."""
 
     phase = "release"
 
-    def __init__(self, name: str = "ReleaseAndRetract", **kw):
+    def __init__(self, name: str = "ReleaseAndRetract", unload_travel: float = 0.006, unload_speed: float = 0.01, **kw):
         super().__init__(name, **kw)
+        self.unload_travel, self.unload_speed = unload_travel, unload_speed
         self._moving = False
 
     def _start(self) -> None:
-        self._stage = "opening"
+        self._stage = "unloading"
         self._moving = False
         if (why := validate_parameter("retreat_distance", self.param("retreat_distance"))) is not None:
             self._error = (FailureCode.BAD_PARAMETER, why)
             return
+        contact = self.blackboard.get("contact") if self.blackboard.exists("contact") else None
+        q = self.robot.joint_positions()
+        if not contact or contact.get("reference") is None or q is None or self.unload_travel <= 0:
+            self._open()
+            return
+        self._reference = np.asarray(contact["reference"])
+        self._tolerance = 0.5 * float(contact["threshold"])
+        lim = self.robot.kinematics.limits
+        self.robot.execute(retreat_plan(lim, q, self.unload_travel, min(self.unload_speed, float(lim.velocity[0]))))
+        self._moving = True
+
+    def _open(self) -> None:
         self.robot.open_gripper()
+        self._stage = "opening"
 
     def _started_motion(self) -> bool:
         return self._moving
 
     def _step(self) -> Status:
+        if self._stage == "unloading":
+            tactile = self.robot.tactile()
+            state, _ = self.robot.motion_state()
+            unloaded = tactile is not None and np.all(
+                np.asarray(tactile).reshape(2, -1).mean(axis=1) - self._reference < self._tolerance
+            )
+            if unloaded or state is not MotionState.RUNNING:
+                self.robot.stop()
+                self._moving = False
+                self._open()
+            else:
+                self.feedback_message = "unloading the table contact"
+                return Status.RUNNING
         if self._stage == "opening":
             if not self.robot.gripper_is_open():
                 self.feedback_message = "opening the gripper"

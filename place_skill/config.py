@@ -15,7 +15,7 @@ class PlaceConfig:
 
     estimator: str = "tactile"
     estimator_kwargs: dict = field(default_factory=dict)
-    contact_threshold: float = 0.003
+    contact_threshold: float = 0.002
     contact_calibration_samples: int = 20
     descent_speed: float = 0.05
     max_travel: float = 0.30

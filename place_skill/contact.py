@@ -6,7 +6,7 @@ rises above its reference by more than ``threshold`` (normalised units) for ``co
 in a row (pressing the object onto the table loads the pads). A drop by more than
 ``slip_threshold`` means the object slipped in the grasp (``slipped``): no contact, but not safe to
 go on either. The mean over 256 taxels shrinks read noise 16x (0.004 -> 0.00025 at the default sensor
-noise), so the default threshold sits > 10 sigma above it.
+noise), so the default threshold sits 8 sigma above it.
 
 Unlike the authors' fixed reference, the reference then follows slow changes with an exponential
 moving average of time constant ``drift_time_constant`` (s; 0 keeps it fixed), frozen while a change
@@ -25,7 +25,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ContactConfig:
-    threshold: float = 0.003
+    threshold: float = 0.002
     calibration_samples: int = 20
     consecutive: int = 2
     drift_time_constant: float = 0.05  # s

@@ -41,7 +41,10 @@ def test_full_success_path():
     assert r["angular_error"] < 0.05
     assert r["contact_height"] is not None
     assert set(r["phase_times"]) == {"estimate", "align", "lower", "release"}
-    assert len(robot.executed) == 3  # align, descent, retreat
+    assert len(robot.executed) == 4  # align, descent, unload, retreat
+    unload = robot.executed[2]
+    assert unload.positions[-1, 0] > unload.positions[0, 0]  # the unload moves up
+    assert robot.opened_at is not None and robot.stops >= 2  # stopped at contact and once unloaded
     # after the alignment the estimated placing normal points up
     est = BB.get(f"{NS}/estimate")
     R_WG = robot.kinematics.tcp_pose(robot.q)[:3, :3]

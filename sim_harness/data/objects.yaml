@@ -12,4 +12,4 @@ objects:
   - {name: mallow_pop, set: unseen, shape: box, size: [0.06, 0.045, 0.14], mass: 0.06, friction: 0.9}
   - {name: cheez_it, set: unseen, shape: box, size: [0.16, 0.06, 0.21], mass: 0.30, friction: 0.8}
   - {name: shampoo, set: unseen, shape: box, size: [0.08, 0.045, 0.19], mass: 0.25, friction: 0.7}
-  - {name: lipstick, set: unseen, shape: cylinder, radius: 0.011, height: 0.08, mass: 0.03, friction: 0.9}
+  - {name: lipstick, set: unseen, shape: cylinder, radius: 0.011, height: 0.08, mass: 0.03, friction: 0.9, grip_force: 8.0}
