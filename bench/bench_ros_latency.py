@@ -18,7 +18,7 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 import numpy as np  # noqa: E402
 import py_trees  # noqa: E402
 import rclpy  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import Image, JointState  # noqa: E402
 
@@ -50,14 +50,14 @@ def main(runs: int = 30) -> None:
         pr.publish(pad_to_image(img[1], stamp, "r"))
 
     pub_node.create_timer(0.002, publish)
-    ex = MultiThreadedExecutor(num_threads=3)
+    ex = SingleThreadedExecutor()
     ex.add_node(skill)
     ex.add_node(pub_node)
     th = threading.Thread(target=ex.spin, daemon=True)
     th.start()
     time.sleep(1.0)
     bb = py_trees.blackboard.Blackboard
-    lat = []
+    lat, failed = [], 0
     for _ in range(runs):
         skill._on_start(Trigger.Request(), Trigger.Response())
         t0 = time.time()
@@ -67,14 +67,16 @@ def main(runs: int = 30) -> None:
             if res and res.get("estimated_at") is not None:
                 break
             time.sleep(0.0005)
-        # estimate written minus the arrival of the (older) pad image it was computed from
-        lat.append(res["estimated_at"] - skill.robot.last_tactile_arrival)
+        if not res or res.get("estimated_at") is None:
+            failed += 1
+        else:  # estimate written minus the arrival of the (older) pad image it was computed from
+            lat.append(res["estimated_at"] - skill.robot.last_tactile_arrival)
         skill.stop_motion()
         bb.set("/place_by_touch/result", None)
         time.sleep(0.05)
     lat = np.array(lat) * 1e3
     print(f"tactile arrival -> estimate on the blackboard over {runs} runs: median {np.median(lat):.2f} ms  "
-          f"p95 {np.percentile(lat, 95):.2f} ms  max {lat.max():.2f} ms (tree at 100 Hz, sensors at 500 Hz)")
+          f"p95 {np.percentile(lat, 95):.2f} ms  max {lat.max():.2f} ms (tree at 100 Hz, sensors at 500 Hz); {failed} runs without an estimate")
     ex.shutdown()
     rclpy.shutdown()
 
