@@ -72,6 +72,7 @@ class SimRobotNode(Node):
         self.create_service(SetBool, "~/drop_tactile", self._on_drop)
         self.create_service(Trigger, "~/judge", self._on_judge)
         self.tactile_enabled = True
+        self._stopped = False
         self.rate = float(self.get_parameter("publish_rate").value)
         speed = float(self.get_parameter("speed").value)
         self.steps = max(1, int(round(speed / (self.rate * self.world.config.time_step))))
@@ -137,6 +138,8 @@ class SimRobotNode(Node):
             self.robot.open_gripper()
 
     def _step(self) -> None:
+        if self._stopped:
+            return
         for _ in range(self.steps):
             self.robot.control()
             self.world.step()
@@ -166,8 +169,10 @@ class SimRobotNode(Node):
             self.pub_truth.publish(_pose_msg(self.world.placing_frame_W(), pos, stamp))
 
     def stop_motion(self) -> None:
+        """Hold the arm and stop stepping (called from the signal handler, so the world is closed
+        only after the executor has stopped: see main())."""
+        self._stopped = True
         self.robot.stop()
-        self.world.close()
 
 
 def main(args=None) -> int:
@@ -176,4 +181,8 @@ def main(args=None) -> int:
     py_trees.logging.level = py_trees.logging.Level.WARN
     rclpy.init(args=args)
     node = SimRobotNode()
-    return spin_until_signal(node, on_stop=node.stop_motion)
+    world = node.world
+    try:
+        return spin_until_signal(node, on_stop=node.stop_motion)
+    finally:
+        world.close()

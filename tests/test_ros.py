@@ -39,6 +39,13 @@ def ros_env():
     results: list[dict] = []
     qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
     node.create_subscription(String, f"{SKILL}/result", lambda m: results.append(json.loads(m.data)), qos)
+    for srv in (f"{SKILL}/start", f"{SIM}/handover"):  # both nodes up, then let the streams flow
+        c = node.create_client(Trigger, srv)
+        assert c.wait_for_service(timeout_sec=60), f"{srv} never came up"
+        node.destroy_client(c)
+    t0 = time.time()
+    while time.time() - t0 < 1.5:
+        rclpy.spin_once(node, timeout_sec=0.1)
     yield node, results, (sim, skill)
     node.destroy_node()
     rclpy.shutdown()
@@ -72,12 +79,21 @@ def set_param(node, name, value):
     return call(node, SetParameters, f"{SKILL}/set_parameters", SetParameters.Request(parameters=[p])).results[0]
 
 
+def handover(node):
+    """New hand-over in the simulator, then let the sensor streams resume (the service blocks the
+    simulator for ~0.6 s, longer than the skill's 0.1 s staleness limit)."""
+    assert call(node, Trigger, f"{SIM}/handover", Trigger.Request()).success
+    t0 = time.time()
+    while time.time() - t0 < 1.0:
+        rclpy.spin_once(node, timeout_sec=0.1)
+
+
 def run_once(node, results, during=None, timeout=90.0) -> dict:
     n0 = len(results)
     r = call(node, Trigger, f"{SKILL}/start", Trigger.Request())
     assert r.success, r.message
     busy = call(node, Trigger, f"{SKILL}/start", Trigger.Request())
-    assert not busy.success and "busy" in busy.message
+    assert not busy.success and "busy" in busy.message, f"not busy: the run already ended: {results[n0:]}"
     t0 = time.time()
     while len(results) <= n0 and time.time() - t0 < timeout:
         rclpy.spin_once(node, timeout_sec=0.2)
@@ -96,7 +112,7 @@ def test_place_end_to_end_then_with_another_estimator(ros_env):
     assert verdict.success, verdict.message
     # change the estimator at run time and place a new hand-over
     assert set_param(node, "estimator", "pca").successful
-    assert call(node, Trigger, f"{SIM}/handover", Trigger.Request()).success
+    handover(node)
     res = run_once(node, results)
     assert res["estimator"] == "pca" and res["success"], res
     assert call(node, Trigger, f"{SIM}/judge", Trigger.Request()).success
@@ -113,7 +129,7 @@ def test_bad_parameters_are_refused(ros_env):
 def test_sensor_stream_lost_mid_run_fails_safely(ros_env):
     node, results, _ = ros_env
     assert set_param(node, "estimator", "tactile").successful
-    assert call(node, Trigger, f"{SIM}/handover", Trigger.Request()).success
+    handover(node)
 
     def drop(elapsed):
         if elapsed > 3.0:  # the alignment is under way

@@ -24,13 +24,13 @@ def spin_until_signal(node, on_stop: Callable[[], None] | None = None) -> int:
             stopped["done"] = True
             if on_stop is not None:
                 try:
-                    on_stop()  # e.g. publish a hold trajectory while the context is still up
+                    on_stop()  # e.g. publish a hold trajectory: the context is still up here
                 except Exception as exc:  # never let cleanup hide the shutdown
                     node.get_logger().error(f"stopping motion failed: {exc}")
 
     def handler(signum, frame):
-        stop_once()
-        rclpy.try_shutdown()
+        # leave spin() like Ctrl-C does; motion is stopped below while the context still works
+        raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
