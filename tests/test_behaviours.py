@@ -210,3 +210,17 @@ def test_contact_detector_no_false_contact_in_free_air_and_fires_on_contact():
     assert not any(creep)
     with pytest.raises(ValueError):
         ContactConfig(threshold=0)
+
+
+def test_pressure_drop_during_descent_fails_as_slip_and_stops():
+    robot = FakeRobot(contact_torso=None)
+    root = build(robot)
+    for _ in range(3000):
+        root.tick_once()
+        robot.advance(0.01)
+        if len(robot.executed) == 2 and robot.t - robot.t0 > 0.5:  # calibrated, descending
+            break
+    robot.image = np.clip(line_image(robot.theta) * 0.3, 0, 1)  # the pads lose most of their load
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error()["code"] == "object_slipped" and error()["phase"] == "lower"
+    assert robot.stops >= 1 and robot.opened_at is None
