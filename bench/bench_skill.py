@@ -16,7 +16,7 @@ import py_trees
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 
-from fakes import FakeRobot  # noqa: E402
+from fakes import FakeRobot, tick_into_descent  # noqa: E402
 
 from place_skill.executor import InlineExecutor  # noqa: E402
 from sim_harness.episode import run_episode  # noqa: E402
@@ -40,11 +40,7 @@ def tick_overhead() -> None:
     robot = CheapRobot()
     root = create_place_by_touch(estimator="pca", lower_timeout=1e6)
     py_trees.trees.setup(root, robot=robot, executor=InlineExecutor())
-    for _ in range(2000):  # through estimate + align into the descent
-        root.tick_once()
-        robot.advance(0.01)
-        if len(robot.executed) == 2:
-            break
+    assert tick_into_descent(root, robot)  # through estimate + align into the descent
     assert root.status.name == "RUNNING" and root.tip().name == "LowerUntilContact", root.tip().name
     ts = []
     for _ in range(2000):

@@ -30,7 +30,6 @@ class PybulletRobot:
         self.stuck_joint: int | None = None
         self._stuck_value: float | None = None
         self._noise = np.random.default_rng(99)
-        self.tactile_log: list[np.ndarray] = []
 
     # -- sensing ----------------------------------------------------------------------------
     def now(self) -> float:

@@ -28,7 +28,6 @@ from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
 from motion.description import ARM_JOINTS, FINGER_JOINTS
-from place_skill.robot import MotionState
 from place_skill.ros.conversions import msg_to_trajectory, pad_to_image
 from place_skill.ros.robot import RosTopics
 from sim_harness.objects import load_objects
@@ -143,8 +142,6 @@ class SimRobotNode(Node):
         for _ in range(self.steps):
             self.robot.control()
             self.world.step()
-        if self.robot.motion_state()[0] is not MotionState.RUNNING:
-            self.robot._traj = None
         stamp = self.get_clock().now().to_msg()
         js = JointState()
         js.header.stamp = stamp

@@ -105,3 +105,13 @@ def tick_until_done(root, robot: FakeRobot, dt: float = 0.01, max_ticks: int = 5
             return root.status
         robot.advance(dt)
     return root.status
+
+
+def tick_into_descent(root, robot: FakeRobot, seconds: float = 0.0, dt: float = 0.01, max_ticks: int = 3000) -> bool:
+    """Tick until the descent (the second trajectory) has run for ``seconds``; True if it got there."""
+    for _ in range(max_ticks):
+        root.tick_once()
+        robot.advance(dt)
+        if len(robot.executed) == 2 and robot.t - robot.t0 >= seconds:
+            return True
+    return False

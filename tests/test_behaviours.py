@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import py_trees
 import pytest
-from fakes import FakeRobot, line_image, tick_until_done
+from fakes import FakeRobot, line_image, tick_into_descent, tick_until_done
 from py_trees.common import Status
 
 from motion.errors import IKNotConvergedError
@@ -112,11 +112,7 @@ def test_timeout_fails_and_stops_the_motion():
 def test_preemption_mid_descent_stops_the_motion():
     robot = FakeRobot(contact_torso=None)
     root = build(robot)
-    for _ in range(2000):
-        root.tick_once()
-        robot.advance(0.01)
-        if robot.executed and len(robot.executed) == 2 and robot.t - robot.t0 > 0.5:
-            break
+    assert tick_into_descent(root, robot, 0.5)
     assert robot.state.value == "running"
     stops = robot.stops
     root.stop(Status.INVALID)
@@ -126,11 +122,7 @@ def test_preemption_mid_descent_stops_the_motion():
 def test_sensor_dropout_during_descent():
     robot = FakeRobot(contact_torso=None)
     root = build(robot)
-    for _ in range(3000):
-        root.tick_once()
-        robot.advance(0.01)
-        if len(robot.executed) == 2:
-            break
+    assert tick_into_descent(root, robot)
     robot.tactile_on = False
     assert tick_until_done(root, robot) is Status.FAILURE
     assert error()["code"] == "sensor_dropout" and robot.stops >= 1
@@ -215,11 +207,7 @@ def test_contact_detector_no_false_contact_in_free_air_and_fires_on_contact():
 def test_pressure_drop_during_descent_fails_as_slip_and_stops():
     robot = FakeRobot(contact_torso=None)
     root = build(robot)
-    for _ in range(3000):
-        root.tick_once()
-        robot.advance(0.01)
-        if len(robot.executed) == 2 and robot.t - robot.t0 > 0.5:  # calibrated, descending
-            break
+    assert tick_into_descent(root, robot, 0.5)  # calibrated, descending
     robot.image = np.clip(line_image(robot.theta) * 0.3, 0, 1)  # the pads lose most of their load
     assert tick_until_done(root, robot) is Status.FAILURE
     assert error()["code"] == "object_slipped" and error()["phase"] == "lower"

@@ -53,7 +53,6 @@ class RosRobot:
         self.gripper_open_time = gripper_open_time
         self.tracking_tolerance = tracking_tolerance
         self._latest: dict[str, tuple[float, object]] = {}
-        self._errors: dict[str, str] = {}
         q = qos_profile_sensor_data
         # sensor callbacks get their own reentrant group: with a multi-threaded executor they keep
         # arriving while a tree tick runs
@@ -76,14 +75,12 @@ class RosRobot:
         self._t0 = 0.0
         self._state, self._why = MotionState.IDLE, ""
         self._open_since: float | None = None
-        self.arrivals: dict[str, float] = {}
         self.last_tactile_arrival: float | None = None  # arrival (s) of the older pad image last read
 
     # -- storage ----------------------------------------------------------------------------
     def _store(self, key: str, msg) -> None:
         t = self.now()
         self._latest[key] = (t, msg)
-        self.arrivals[key] = t
 
     def _fresh(self, key: str):
         item = self._latest.get(key)
@@ -121,7 +118,7 @@ class RosRobot:
             self.last_tactile_arrival = min(self._latest["left"][0], self._latest["right"][0])
             return out
         except ValueError as exc:
-            self._errors["tactile"] = str(exc)
+            self.node.get_logger().warning(f"pad image rejected: {exc}", throttle_duration_sec=5.0)
             return None
 
     def wrench(self) -> np.ndarray | None:
