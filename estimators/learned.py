@@ -1,4 +1,14 @@
-"""NetworkEstimator: the paper's CNN in its three variants behind the Estimator interface."""
+"""NetworkEstimator: the paper's CNN in its three variants behind the Estimator interface.
+
+A network always answers something; this one reports ``ok`` only for inputs like those it was
+trained on. Checks, in order: the observation fits the sensor layout recorded in the model file;
+some taxel is in contact (``no_contact`` otherwise); both pads feel the object (a dead or
+one-sided pad is ``low_confidence``); the contact does not cover both pads (a face larger than the
+pad leaves no axis to read); each pad's pattern is within the training data's bounds (lit taxels,
+largest contact patch: :mod:`estimators.plausibility`); the last hidden layer's Mahalanobis
+distance from the training set stays within the model's ``ood_threshold`` (its 99.5th percentile
+on the training data).
+"""
 
 from __future__ import annotations
 
@@ -9,42 +19,61 @@ import torch
 
 from estimators.base import Estimator
 from estimators.model_io import default_model_path, load_model
+from estimators.network import gram_schmidt
+from estimators.plausibility import PatternBounds
 from estimators.types import Estimate, Observation, Status, has_contact, invalid, validate
 
 
 class NetworkEstimator(Estimator):
     """variant: tactile | tactile_ft | ft. ``model``: path of a model file (default: shipped one).
     ``contact_threshold``: a tactile variant reports ``no_contact`` when no taxel exceeds it.
-    ``max_coverage``: when both pads are in contact over more than this fraction of their taxels,
-    a flat face larger than the pad covers them and normal pressure holds no trace of the object's
-    axis; the estimate is then ``low_confidence`` (a network always answers something)."""
+    ``max_coverage``: fraction of both pads in contact above which the estimate is refused."""
 
     def __init__(self, variant: str = "tactile", model: str | Path | None = None, contact_threshold: float = 0.02,
-                 max_coverage: float = 0.9):
+                 max_coverage: float = 0.9, check_plausibility: bool = True):
         self.name = variant
         self.model_path = Path(model) if model is not None else default_model_path(variant)
         self.net, self.meta = load_model(self.model_path, variant)
+        super().__init__(self.meta["_layout"])
+        self.sensor = self.meta.get("sensor", {})
         self.needs_tactile = variant != "ft"
         self.needs_wrench = variant != "tactile"
         self.contact_threshold = contact_threshold
         self.max_coverage = max_coverage
-        torch.set_num_threads(1)  # one observation at a time: threads only add latency
+        self.ood_threshold = self.meta.get("ood_threshold") if check_plausibility else None
+        pb = self.meta.get("pattern_bounds")
+        self.pattern_bounds = PatternBounds.from_dict(pb) if (pb and check_plausibility and self.needs_tactile) else None
+
+    def _refuse(self, R: np.ndarray | None, conf: float, reason: str) -> Estimate:
+        return Estimate(Status.LOW_CONFIDENCE, R, conf, reason, self.name)
 
     def _estimate(self, obs: Observation) -> Estimate:
-        if (why := validate(obs, need_tactile=True, need_wrench=self.needs_wrench)) is not None:
+        if (why := validate(obs, self.layout, need_tactile=self.needs_tactile, need_wrench=self.needs_wrench)) is not None:
             return invalid(why, self.name)
-        if self.needs_tactile and not has_contact(obs.tactile, self.contact_threshold):
-            return Estimate(Status.NO_CONTACT, reason=f"no taxel above {self.contact_threshold}", estimator=self.name)
-        with torch.inference_mode():
-            t = torch.as_tensor(np.asarray(obs.tactile, dtype=np.float32))[None]
-            w = None if obs.wrench is None else torch.as_tensor(np.asarray(obs.wrench, dtype=np.float32))[None]
-            R = self.net(t, w)[0].double().numpy()
         if self.needs_tactile:
-            coverage = (np.asarray(obs.tactile).reshape(2, -1) > self.contact_threshold).mean(axis=1)
+            pads = np.asarray(obs.tactile, dtype=np.float32)
+            if not has_contact(pads, self.contact_threshold):
+                return Estimate(Status.NO_CONTACT, reason=f"no taxel above {self.contact_threshold}", estimator=self.name)
+        with torch.inference_mode():
+            t = torch.as_tensor(pads)[None] if self.needs_tactile else None
+            w = None if obs.wrench is None else torch.as_tensor(np.asarray(obs.wrench, dtype=np.float32))[None]
+            feats = self.net.features(t, w)
+            R = gram_schmidt(self.net.mlp[-1](feats))[0].double().numpy()
+            dist = float(self.net.mahalanobis(feats)[0])
+        if self.needs_tactile:
+            on = pads.reshape(2, -1) > self.contact_threshold
+            dead = [p for p, n in zip(("left", "right"), on.sum(axis=1), strict=True) if n == 0]
+            if dead:
+                return self._refuse(R, 0.0, f"the {dead[0]} pad feels nothing: a dead pad or a one-sided contact gives no reliable axis")
+            coverage = on.mean(axis=1)
             if coverage.min() > self.max_coverage:
-                return Estimate(
-                    Status.LOW_CONFIDENCE, R, float(1 - coverage.min()),
-                    f"contact covers {100 * coverage.min():.0f} % of both pads: a face larger than the pad leaves no axis to read",
-                    self.name,
-                )
-        return Estimate(Status.OK, R, None, "", self.name)
+                return self._refuse(R, float(1 - coverage.min()),
+                                    f"contact covers {100 * coverage.min():.0f} % of both pads: a face larger than the pad leaves no axis to read")
+            if self.pattern_bounds is not None and (why := self.pattern_bounds.check(pads)) is not None:
+                return self._refuse(R, 0.0, why)
+        confidence = None
+        if self.ood_threshold is not None:
+            confidence = float(np.clip(1.0 - dist / (2.0 * self.ood_threshold), 0.0, 1.0))
+            if dist > self.ood_threshold:
+                return self._refuse(R, confidence, f"input unlike the training data (feature distance {dist:.1f} > {self.ood_threshold:.1f})")
+        return Estimate(Status.OK, R, confidence, "", self.name, {"feature_distance": dist})

@@ -1,11 +1,12 @@
 """The paper's line-fitting baselines: PCA and Hough on the merged pad image.
 
-Merged image = (left + fliplr(right)) / 2 (``fliplr`` undoes the right pad's mirrored columns), with
-values at or below the noise threshold set to 0. In it, row r sits at z_G = (7.5 - r) * 5 mm and
-column c at x_G = (c - 7.5) * 5 mm. Both baselines find the object's axis as a line in the pad
+Merged image = (left + right) / 2 with both pads in the sensor profile's canonical view (row index
+along -z_G, column index along +x_G; for the Myrmex that is ``left + fliplr(right)``), values at or
+below the noise threshold set to 0. Both baselines find the object's axis as a line in the pad
 (x_G, z_G) plane and turn it into R^G_O' with z_O' along that line. A line has two directions; the
 placing normal is taken as the one pointing towards the palm (z_G component <= 0): a placing
 normal pointing away from the palm could not be aligned with the object below the wrist anyway.
+They work at any resolution: an observation that names its layout is read in that layout.
 """
 
 from __future__ import annotations
@@ -13,18 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from estimators.base import Estimator
+from estimators.sensor_profile import PadLayout
 from estimators.types import Estimate, Observation, Status, frame_from_normal, invalid, validate
 
-PITCH = 0.005
-_idx = np.arange(16)
-ROW_Z = (7.5 - _idx) * PITCH
-COL_X = (_idx - 7.5) * PITCH
 
-
-def merge_pads(tactile: np.ndarray, threshold: float) -> np.ndarray:
-    """(16, 16) merged, thresholded image (left + mirrored right) / 2."""
-    t = np.asarray(tactile, dtype=float)
-    m = (t[0] + np.fliplr(t[1])) / 2.0
+def merge_pads(tactile: np.ndarray, threshold: float, layout: PadLayout) -> np.ndarray:
+    """Merged, thresholded image (left + right) / 2 in the canonical view."""
+    m = layout.merge(tactile)
     return np.where(m > threshold, m, 0.0)
 
 
@@ -37,10 +33,10 @@ def axis_to_normal(dx: float, dz: float) -> np.ndarray:
     return v
 
 
-def weighted_moments(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(mean (x, z), 2x2 covariance) of the image as a distribution over taxel centres (m)."""
+def weighted_moments(img: np.ndarray, layout: PadLayout) -> tuple[np.ndarray, np.ndarray]:
+    """(mean (x, z), 2x2 covariance) of a canonical image as a distribution over taxel centres (m)."""
     w = img / img.sum()
-    X, Zc = np.meshgrid(COL_X, ROW_Z)
+    X, Zc = layout.canonical_xz()
     mx, mz = float((w * X).sum()), float((w * Zc).sum())
     dx, dz = X - mx, Zc - mz
     C = np.array([[(w * dx * dx).sum(), (w * dx * dz).sum()], [(w * dx * dz).sum(), (w * dz * dz).sum()]])
@@ -56,7 +52,9 @@ def elongation(C: np.ndarray) -> tuple[float, np.ndarray]:
 
 
 class _LineEstimator(Estimator):
-    def __init__(self, threshold: float = 0.02, min_elongation: float = 0.35, min_taxels: int = 6):
+    def __init__(self, threshold: float = 0.02, min_elongation: float = 0.35, min_taxels: int = 6,
+                 layout: PadLayout | None = None):
+        super().__init__(layout)
         if not (0 <= threshold < 1) or not (0 <= min_elongation <= 1):
             raise ValueError("threshold must be in [0, 1) and min_elongation in [0, 1]")
         self.threshold = threshold
@@ -64,17 +62,18 @@ class _LineEstimator(Estimator):
         self.min_taxels = min_taxels
 
     def _estimate(self, obs: Observation) -> Estimate:
-        if (why := validate(obs)) is not None:
+        if (why := validate(obs, self.layout, any_layout=True)) is not None:
             return invalid(why, self.name)
-        img = merge_pads(obs.tactile, self.threshold)
+        layout = obs.layout or self.layout
+        img = merge_pads(obs.tactile, self.threshold, layout)
         n_on = int((img > 0).sum())
         if n_on == 0:
             return Estimate(Status.NO_CONTACT, reason=f"no taxel above the noise threshold {self.threshold}", estimator=self.name)
         if n_on < self.min_taxels:
             return Estimate(Status.LOW_CONFIDENCE, confidence=0.0, reason=f"only {n_on} taxels in contact", estimator=self.name)
-        return self._fit(img)
+        return self._fit(img, layout)
 
-    def _fit(self, img: np.ndarray) -> Estimate: ...
+    def _fit(self, img: np.ndarray, layout: PadLayout) -> Estimate: ...
 
     def _result(self, direction, conf: float, what: str, extras: dict) -> Estimate:
         R = frame_from_normal(axis_to_normal(*direction))
@@ -93,8 +92,8 @@ class PCAEstimator(_LineEstimator):
 
     name = "pca"
 
-    def _fit(self, img: np.ndarray) -> Estimate:
-        _, C = weighted_moments(img)
+    def _fit(self, img: np.ndarray, layout: PadLayout) -> Estimate:
+        _, C = weighted_moments(img, layout)
         conf, v = elongation(C)
         return self._result(v, conf, "pca", {"angle": float(np.arctan2(v[0], -v[1]))})
 
@@ -111,18 +110,18 @@ class HoughEstimator(_LineEstimator):
 
     def __init__(
         self, threshold: float = 0.02, min_elongation: float = 0.35, min_votes: int = 7,
-        thin: bool = True, refine: bool = True,
+        thin: bool = True, refine: bool = True, layout: PadLayout | None = None,
     ):
-        super().__init__(threshold, min_elongation)
+        super().__init__(threshold, min_elongation, layout=layout)
         self.min_votes, self.thin, self.refine = min_votes, thin, refine
         self._angles = np.linspace(-np.pi / 2, np.pi / 2, 180, endpoint=False)
 
-    def _fit(self, img: np.ndarray) -> Estimate:
+    def _fit(self, img: np.ndarray, layout: PadLayout) -> Estimate:
         from skimage.morphology import skeletonize
         from skimage.transform import hough_line
 
         binary = img > 0
-        _, C = weighted_moments(binary.astype(float))
+        _, C = weighted_moments(binary.astype(float), layout)
         conf, _ = elongation(C)
         votes = int(hough_line(binary, theta=self._angles)[0].max())  # the paper's vote count
         pts = binary

@@ -11,9 +11,10 @@ from estimators.types import Estimate, Observation, Status, check_rotation, inva
 class MocapEstimator(Estimator):
     name = "mocap"
     needs_tactile = False
+    needs_mocap = True
 
     def _estimate(self, obs: Observation) -> Estimate:
-        if (why := validate(obs, need_tactile=False)) is not None:
+        if (why := validate(obs, self.layout, need_tactile=False)) is not None:
             return invalid(why, self.name)
         if obs.mocap_R_WO is None:
             return invalid("mocap dropout: no tracking data for the object", self.name)

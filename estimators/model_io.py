@@ -1,17 +1,27 @@
-"""Model files: ``torch.save({"format": 1, "meta": {...}, "state_dict": {...}})``, loaded with
-``weights_only=True``. ``meta`` records variant, architecture, input shape, dataset, metrics."""
+"""Model files: ``torch.save({"format": 2, "meta": {...}, "state_dict": {...}})``, loaded with
+``weights_only=True``. ``meta`` records variant, architecture, the sensor profile the model was
+trained for (its fingerprint: name, layout, value range), the plausibility threshold, dataset and
+metrics. Metadata is validated with limits *before* anything is allocated, weights must be finite.
+Saving writes a temporary file and renames it, so a failed run never leaves half a model.
+"""
 
 from __future__ import annotations
 
+import math
+import os
 from importlib import resources
 from pathlib import Path
 
 import torch
 
 from estimators.network import VARIANTS, PlacingNet
+from estimators.plausibility import PatternBounds
+from estimators.sensor_profile import PadLayout, SensorProfileError, parse_layout
 
-MODEL_FORMAT = 1
-INPUT_SHAPE = [2, 16, 16]
+MODEL_FORMAT = 2
+MAX_HIDDEN = 1024
+STRIDES = (1, 2, 3)
+MAX_FILE_BYTES = 200_000_000
 
 
 class ModelFileError(ValueError):
@@ -23,18 +33,57 @@ def default_model_path(variant: str) -> Path:
     return Path(str(resources.files("estimators") / "models" / f"{variant}.pt"))
 
 
-def save_model(net: PlacingNet, path: str | Path, meta: dict) -> Path:
+def save_model(net: PlacingNet, path: str | Path, meta: dict, layout: PadLayout, sensor: dict) -> Path:
+    """Write atomically (temporary file + rename). ``sensor``: the profile's fingerprint."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     full = {
-        **meta,
-        "variant": net.variant,
-        "stride": net.stride,
-        "hidden": net.hidden,
-        "input_shape": INPUT_SHAPE,
+        **meta, "variant": net.variant, "stride": net.stride, "hidden": net.hidden,
+        "input_shape": list(layout.shape), "sensor": sensor,
     }
-    torch.save({"format": MODEL_FORMAT, "meta": full, "state_dict": net.state_dict()}, path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        torch.save({"format": MODEL_FORMAT, "meta": full, "state_dict": net.state_dict()}, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
+
+
+def _check_meta(meta, path: Path, variant: str | None) -> tuple[str, int, int, PadLayout]:
+    if not isinstance(meta, dict):
+        raise ModelFileError(f"{path}: metadata is not a mapping")
+    v = meta.get("variant")
+    if v not in VARIANTS:
+        raise ModelFileError(f"{path}: unknown model variant {str(v)[:40]!r}")
+    if variant is not None and v != variant:
+        raise ModelFileError(f"{path}: model is of variant '{v}', but estimator '{variant}' was requested")
+    stride, hidden = meta.get("stride"), meta.get("hidden")
+    if stride not in STRIDES:
+        raise ModelFileError(f"{path}: stride {str(stride)[:20]} not in {STRIDES}")
+    if isinstance(hidden, bool) or not isinstance(hidden, int) or not 8 <= hidden <= MAX_HIDDEN:
+        raise ModelFileError(f"{path}: hidden width {str(hidden)[:20]} outside [8, {MAX_HIDDEN}]")
+    sensor = meta.get("sensor")
+    if not isinstance(sensor, dict) or "layout" not in sensor:
+        raise ModelFileError(f"{path}: no sensor profile recorded (retrain with this version: make models)")
+    try:
+        layout = parse_layout(sensor["layout"], f"{path}: meta.sensor")
+    except SensorProfileError as exc:
+        raise ModelFileError(str(exc)) from None
+    if layout.rows > 64 or layout.columns > 64 or min(layout.rows, layout.columns) < 7:
+        raise ModelFileError(f"{path}: pad of {layout.rows}x{layout.columns} taxels is outside what the network supports (7..64)")
+    if list(meta.get("input_shape", [])) != list(layout.shape):
+        raise ModelFileError(f"{path}: input_shape {str(meta.get('input_shape'))[:40]} does not match the sensor layout {list(layout.shape)}")
+    pb = meta.get("pattern_bounds")
+    if pb is not None:
+        try:
+            PatternBounds.from_dict(pb)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelFileError(f"{path}: pattern_bounds invalid ({exc})") from None
+    q = meta.get("ood_threshold")
+    if q is not None and (isinstance(q, bool) or not isinstance(q, int | float) or not math.isfinite(q) or q <= 0):
+        raise ModelFileError(f"{path}: ood_threshold must be a positive number")
+    return v, stride, hidden, layout
 
 
 def load_model(path: str | Path, variant: str | None = None) -> tuple[PlacingNet, dict]:
@@ -42,24 +91,28 @@ def load_model(path: str | Path, variant: str | None = None) -> tuple[PlacingNet
     path = Path(path)
     if not path.is_file():
         raise ModelFileError(f"{path}: model file not found")
+    if path.stat().st_size > MAX_FILE_BYTES:
+        raise ModelFileError(f"{path}: larger than {MAX_FILE_BYTES} bytes: not a place-by-touch model")
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:
-        raise ModelFileError(f"{path}: not a readable model file ({type(exc).__name__}: {exc})") from exc
+        raise ModelFileError(f"{path}: not a readable model file ({type(exc).__name__})") from None
     if not isinstance(blob, dict) or blob.get("format") != MODEL_FORMAT or "meta" not in blob or "state_dict" not in blob:
         raise ModelFileError(f"{path}: not a place-by-touch model file (format {MODEL_FORMAT} expected)")
     meta = blob["meta"]
-    v = meta.get("variant")
-    if v not in VARIANTS:
-        raise ModelFileError(f"{path}: unknown model variant {v!r}")
-    if variant is not None and v != variant:
-        raise ModelFileError(f"{path}: model is of variant '{v}', but estimator '{variant}' was requested")
-    if list(meta.get("input_shape", [])) != INPUT_SHAPE:
-        raise ModelFileError(f"{path}: model expects input {meta.get('input_shape')}, this sensor gives {INPUT_SHAPE}")
-    net = PlacingNet(v, stride=int(meta.get("stride", 1)), hidden=int(meta.get("hidden", 128)))
+    v, stride, hidden, layout = _check_meta(meta, path, variant)
+    state = blob["state_dict"]
+    if not isinstance(state, dict) or not all(isinstance(t, torch.Tensor) for t in state.values()):
+        raise ModelFileError(f"{path}: weights are not a mapping of tensors")
+    bad = [k for k, t in state.items() if t.is_floating_point() and not bool(torch.isfinite(t).all())]
+    if bad:
+        raise ModelFileError(f"{path}: weights contain NaN or infinite values ({', '.join(bad[:3])})")
+    net = PlacingNet(v, stride=stride, hidden=hidden, pads=(layout.rows, layout.columns))
     try:
-        net.load_state_dict(blob["state_dict"])
+        net.load_state_dict(state)
     except RuntimeError as exc:
-        raise ModelFileError(f"{path}: weights do not fit the recorded architecture: {exc}") from exc
+        raise ModelFileError(f"{path}: weights do not fit the recorded architecture: {str(exc)[:200]}") from None
     net.eval()
+    meta = dict(meta)
+    meta["_layout"] = layout
     return net, meta

@@ -1,10 +1,14 @@
 """The paper's network (Sec. IV-A) and its loss.
 
-Tactile branch: the two pads stacked as channels (2, 16, 16) -> Conv 3x3 (16) -> ReLU -> Conv 3x3
-(32) -> ReLU -> flatten. F/T branch (optional): the wrench standardised with the training set's
-mean and std (unscaled N next to [0, 1] taxels is a known weakness of the authors' code). The
+Tactile branch: the two pads stacked as channels (2, rows, columns) -> Conv 3x3 (16) -> ReLU ->
+Conv 3x3 (32) -> ReLU -> flatten. F/T branch (optional): the wrench standardised with the training
+set's mean and std (unscaled N next to [0, 1] taxels is a known weakness of the authors' code). The
 features (concatenated) feed an MLP with two hidden layers of 128 (ReLU, dropout 0.2) that outputs
 the 6D rotation representation of Zhou et al. 2019, turned into R^G_O' by Gram-Schmidt.
+
+Plausibility: the buffers ``feat_mean``/``feat_precision`` hold the training set's statistics of
+the last hidden layer; :meth:`PlacingNet.mahalanobis` measures how far an input's features lie from
+them (``estimators.learned`` refuses inputs beyond the training set's ``ood_quantile``).
 """
 
 from __future__ import annotations
@@ -35,25 +39,29 @@ def angular_loss(R_GO: torch.Tensor, R_WG: torch.Tensor, z_gt: torch.Tensor) -> 
 
 
 class PlacingNet(nn.Module):
-    """variant: tactile | tactile_ft | ft. stride: of both convolutions (the paper does not say;
-    the authors' code uses 2). ``ft_mean``/``ft_std`` are buffers saved with the weights."""
+    """variant: tactile | tactile_ft | ft; ``pads``: (rows, columns) of one pad. stride: of both
+    convolutions (the paper does not say; the authors' code uses 2). ``ft_mean``/``ft_std`` and the
+    feature statistics are buffers saved with the weights."""
 
-    def __init__(self, variant: str = "tactile", stride: int = 2, hidden: int = 128, dropout: float = 0.2):
+    def __init__(self, variant: str = "tactile", stride: int = 2, hidden: int = 128, dropout: float = 0.2,
+                 pads: tuple[int, int] = (16, 16)):
         super().__init__()
         if variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
-        self.variant, self.stride, self.hidden = variant, stride, hidden
+        self.variant, self.stride, self.hidden, self.pads = variant, stride, hidden, tuple(pads)
         n_feat = 0
         if variant != "ft":
             self.conv = nn.Sequential(
                 nn.Conv2d(2, 16, 3, stride=stride), nn.ReLU(), nn.Conv2d(16, 32, 3, stride=stride), nn.ReLU(), nn.Flatten()
             )
             with torch.no_grad():
-                n_feat += self.conv(torch.zeros(1, 2, 16, 16)).shape[1]
+                n_feat += self.conv(torch.zeros(1, 2, *self.pads)).shape[1]
         if variant != "tactile":
             n_feat += 6
         self.register_buffer("ft_mean", torch.zeros(6))
         self.register_buffer("ft_std", torch.ones(6))
+        self.register_buffer("feat_mean", torch.zeros(hidden))
+        self.register_buffer("feat_precision", torch.eye(hidden))
         self.mlp = nn.Sequential(
             nn.Linear(n_feat, hidden), nn.ReLU(), nn.Dropout(dropout),
             nn.Linear(hidden, hidden), nn.ReLU(), nn.Dropout(dropout),
@@ -62,10 +70,31 @@ class PlacingNet(nn.Module):
         with torch.no_grad():  # start near the identity rotation
             self.mlp[-1].bias.copy_(torch.tensor([1.0, 0, 0, 0, 1.0, 0]))
 
-    def forward(self, tactile: torch.Tensor | None, wrench: torch.Tensor | None) -> torch.Tensor:
+    def features(self, tactile: torch.Tensor | None, wrench: torch.Tensor | None) -> torch.Tensor:
+        """The last hidden layer's activations (B, hidden)."""
         feats = []
         if self.variant != "ft":
             feats.append(self.conv(tactile))
         if self.variant != "tactile":
             feats.append((wrench - self.ft_mean) / self.ft_std)
-        return gram_schmidt(self.mlp(torch.cat(feats, dim=1)))
+        return self.mlp[:-1](torch.cat(feats, dim=1))
+
+    def forward(self, tactile: torch.Tensor | None, wrench: torch.Tensor | None) -> torch.Tensor:
+        return gram_schmidt(self.mlp[-1](self.features(tactile, wrench)))
+
+    def mahalanobis(self, feats: torch.Tensor) -> torch.Tensor:
+        """(B,) distance of features from the training set's, in units of its spread."""
+        d = feats - self.feat_mean
+        return torch.sqrt(torch.clamp(torch.einsum("bi,ij,bj->b", d, self.feat_precision, d), min=0.0))
+
+    @torch.no_grad()
+    def fit_feature_statistics(self, tactile: torch.Tensor, wrench: torch.Tensor, shrinkage: float = 0.1) -> torch.Tensor:
+        """Store the features' mean and (shrunk) precision of a data set; returns its distances."""
+        self.eval()
+        f = self.features(tactile, wrench).double()
+        mean = f.mean(0)
+        cov = torch.cov((f - mean).T)
+        cov = cov + shrinkage * torch.diagonal(cov).mean().clamp_min(1e-8) * torch.eye(cov.shape[0], dtype=cov.dtype)
+        self.feat_mean.copy_(mean.float())
+        self.feat_precision.copy_(torch.linalg.inv(cov).float())
+        return self.mahalanobis(f.float())

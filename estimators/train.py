@@ -2,9 +2,11 @@
 batch 48, 40 epochs; the held-out set is evaluated after every batch and the weights are kept
 whenever the mean of the last 10 evaluations reaches a new low (that mean is Table I's figure).
 
-Input: any mapping with arrays tactile (N, 2, 16, 16), wrench (N, 6), R_WG (N, 3, 3), z_gt (N, 3)
-(a ``sim_harness`` dataset provides them). Optional augmentation (``augment=True``) applies the
-sensor model's nuisances on the fly: per-taxel gain spread, read noise and a global gain change.
+Input: any mapping with arrays tactile (N, 2, rows, columns), wrench (N, 6), R_WG (N, 3, 3), z_gt
+(N, 3) (a ``sim_harness`` dataset provides them). Optional augmentation (``augment=True``) applies
+sensor nuisances on the fly: per-taxel gain spread, read noise and a global gain change.
+After training, the kept network's feature statistics on the training split are stored with it
+and ``ood_threshold`` (the ``ood_quantile`` of the training distances) bounds what it accepts.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import numpy as np
 import torch
 
 from estimators.network import VARIANTS, PlacingNet, angular_loss
+from estimators.plausibility import PatternBounds
 
 
 @dataclass(frozen=True)
@@ -33,11 +36,14 @@ class TrainConfig:
     window: int = 10
     augment: bool = False
     threads: int = 2
+    ood_quantile: float = 0.995
 
 
 @dataclass
 class TrainResult:
     net: PlacingNet
+    ood_threshold: float  # feature distance at ood_quantile of the training split
+    pattern_bounds: dict  # estimators.plausibility.PatternBounds of the training split
     best_test_loss: float  # rad, min over running means of `window` test evaluations
     final_test_loss: float  # rad, of the kept weights on the whole held-out set
     history: dict  # per batch: train loss; per evaluation: test loss, running mean
@@ -53,6 +59,8 @@ class TrainResult:
             "wall_time_s": round(self.wall_time_s, 1),
             "n_train": len(self.split["train"]),
             "n_test": len(self.split["test"]),
+            "ood_threshold": self.ood_threshold,
+            "pattern_bounds": self.pattern_bounds,
         }
 
 
@@ -80,18 +88,28 @@ def train(
     """Train one variant. ``on_batch(step, total_steps, train_loss)`` reports progress."""
     if config.variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}")
+    if config.epochs < 1 or config.batch_size < 1 or not config.lr > 0:
+        raise ValueError("epochs and batch_size must be >= 1 and lr > 0")
     n = len(data["z_gt"])
     if n < 10:
         raise ValueError(f"need at least 10 samples to train, got {n}")
     torch.manual_seed(config.seed)
+    threads = torch.get_num_threads()
     torch.set_num_threads(config.threads)
+    try:
+        return _train(data, config, on_batch, n)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _train(data, config: TrainConfig, on_batch, n: int) -> TrainResult:
     rng = np.random.default_rng(config.seed)
     perm = rng.permutation(n)
     n_test = max(1, int(round(config.test_fraction * n)))
     test_idx, train_idx = np.sort(perm[:n_test]), np.sort(perm[n_test:])
     tr = _tensors(data, train_idx)
     te = _tensors(data, test_idx)
-    net = PlacingNet(config.variant, stride=config.stride)
+    net = PlacingNet(config.variant, stride=config.stride, pads=tuple(np.asarray(data["tactile"]).shape[-2:]))
     net.ft_mean.copy_(tr[1].mean(0))
     net.ft_std.copy_(tr[1].std(0).clamp_min(1e-3))
     opt = torch.optim.Adam(net.parameters(), lr=config.lr)
@@ -132,11 +150,14 @@ def train(
         best = float(np.mean(window))
         best_state = copy.deepcopy(net.state_dict())
     net.load_state_dict(best_state)
+    dist = net.fit_feature_statistics(tr[0], tr[1])
+    ood = float(torch.quantile(dist.double(), config.ood_quantile))
+    bounds = PatternBounds.from_images(tr[0].numpy(), 1.0 - config.ood_quantile).as_dict() if config.variant != "ft" else None
     net.eval()
     with torch.no_grad():
         final = float(angular_loss(net(te[0], te[1]), te[2], te[3]).mean())
     return TrainResult(
-        net, best, final, hist, {"train": train_idx.tolist(), "test": test_idx.tolist()}, config,
+        net, ood, bounds, best, final, hist, {"train": train_idx.tolist(), "test": test_idx.tolist()}, config,
         time.perf_counter() - t0,
     )
 
@@ -144,12 +165,16 @@ def train(
 def result_meta(res: TrainResult, dataset_meta: dict | None = None, dataset_path: str | None = None) -> dict:
     """The metadata record stored with a trained model."""
     return {
+        "ood_threshold": res.ood_threshold,
+        "pattern_bounds": res.pattern_bounds,
         "train_config": asdict(res.config),
         "metrics": res.metrics(),
         "dataset": {
             "path": dataset_path,
             "seed": (dataset_meta or {}).get("seed"),
             "objects": (dataset_meta or {}).get("objects"),
+            "sensor": (dataset_meta or {}).get("sensor"),
+            "randomisation": (dataset_meta or {}).get("randomisation"),
             "samples": len(res.split["train"]) + len(res.split["test"]),
         },
         "test_indices": res.split["test"],
