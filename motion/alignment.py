@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 
 from motion import ik
-from motion.errors import IKNotConvergedError, InfeasibleTargetError
+from motion.errors import IKNotConvergedError, InfeasibleTargetError, LimitsViolatedError
 from motion.kinematics import RobotModel
 from motion.rotation import Z, axis_angle, corrective_rotation, rotation_to_axis_angle, slerp
 from motion.trajectory import JointTrajectory, time_parameterise
@@ -39,10 +39,10 @@ class AlignmentOptions:
     """Planner settings. ``waypoint_step`` is the orientation step between path waypoints (rad)."""
 
     n_seeds: int = 20
-    # The torso is the descent axis: moving it during the alignment eats descent travel. Solutions
-    # with the torso locked are tried first; with ``lock_torso`` False the torso may then help
-    # (it raises IK success markedly, see bench/bench_alignment.py).
-    lock_torso: bool = False
+    # A lift joint (TIAGo's torso) is the descent axis: moving it during the alignment eats descent
+    # travel. Solutions with it locked are tried first; with ``lock_lift`` False it may then help
+    # (it raises IK success markedly, see bench/bench_alignment.py). No effect without a lift joint.
+    lock_lift: bool = False
     waypoint_step: float = np.radians(5.0)
     min_waypoints: int = 5
     path: PathKind = "kept_in_place"
@@ -59,10 +59,10 @@ class AlignmentOptions:
     dt: float = 0.001
     ik: ik.IKOptions = field(default_factory=ik.IKOptions)
 
-    def ik_options(self, lock_torso: bool | None = None) -> ik.IKOptions:
-        if not (self.lock_torso if lock_torso is None else lock_torso):
+    def ik_options(self, lift_index: int | None, lock_lift: bool | None = None) -> ik.IKOptions:
+        if lift_index is None or not (self.lock_lift if lock_lift is None else lock_lift):
             return self.ik
-        return replace(self.ik, locked=tuple(sorted({*self.ik.locked, 0})))
+        return replace(self.ik, locked=tuple(sorted({*self.ik.locked, lift_index})))
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ def _ik_chain(model: RobotModel, q0, R_from, R_to, p0, q_bias_end, steps: int, i
 
 def kept_in_place_path(
     model: RobotModel, q0: np.ndarray, R_target: np.ndarray, q_goal: np.ndarray, opts: AlignmentOptions,
-    lock_torso: bool | None = None,
+    lock_lift: bool | None = None,
 ) -> np.ndarray:
     """Waypoints whose TCP stays at its start position while the orientation follows the geodesic
     from the start to ``R_target``. Tries, in order: a forward IK chain whose posture bias moves
@@ -101,7 +101,7 @@ def kept_in_place_path(
     R0, p0 = T0[:3, :3], T0[:3, 3]
     _, angle = rotation_to_axis_angle(R0.T @ R_target)
     m = max(opts.min_waypoints, int(np.ceil(angle / opts.waypoint_step)))
-    iko = opts.ik_options(lock_torso)
+    iko = opts.ik_options(model.lift_index, lock_lift)
     errors = []
     for q_bias, steps in ((q_goal, m), (None, 2 * m)):
         try:
@@ -129,7 +129,7 @@ def plan_alignment(
     Raises InfeasibleTargetError, IKNotConvergedError, ParameterisationError, LimitsViolatedError."""
     q_current = np.asarray(q_current, dtype=float)
     if not model.limits.within(q_current, tol=1e-6):
-        raise ValueError("current configuration is outside the joint limits")
+        raise LimitsViolatedError("current configuration is outside the joint limits")
     T = model.tcp_pose(q_current)
     R_WG, p = T[:3, :3], T[:3, 3]
     R_GG = corrective_rotation(z_p_G, R_WG)
@@ -148,11 +148,12 @@ def plan_alignment(
     wps = None
     kind: PathKind = options.path
     yaws = (0.0, *sorted(options.yaw_fallbacks, key=total_turn))
-    attempts = [(True, y) for y in yaws] + ([] if options.lock_torso else [(False, y) for y in yaws])
+    lockings = (True,) if options.lock_lift else ((True, False) if model.lift_index is not None else (False,))
+    attempts = [(locked, y) for locked in lockings for y in yaws]
     for locked, yaw in attempts:
         R_try = axis_angle(Z, yaw) @ R_target
         try:
-            multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options(locked))
+            multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options(model.lift_index, locked))
             if kind == "kept_in_place":
                 wps = kept_in_place_path(model, q_current, R_try, multi.best.q, options, locked)
             else:
@@ -165,7 +166,7 @@ def plan_alignment(
         break
     if wps is None:
         if options.joint_line_fallback and kind == "kept_in_place":
-            multi = ik.solve_multi_seed(model, q_current, R_target, p, seeds, options.ik_options())
+            multi = ik.solve_multi_seed(model, q_current, R_target, p, seeds, options.ik_options(model.lift_index))
             wps, kind = np.linspace(q_current, multi.best.q, 10), "joint_line"
         else:
             raise IKNotConvergedError(

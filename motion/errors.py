@@ -1,24 +1,19 @@
-"""Typed motion errors. Each carries the context a behaviour needs to report a failure code."""
+"""Typed motion errors. Each carries the context a caller needs; callers map the class to their own
+failure codes (``place_skill.errors``)."""
 
 from __future__ import annotations
 
 
 class MotionError(RuntimeError):
-    """Base class of every motion planning error. ``code`` is a stable failure code string."""
-
-    code = "motion_error"
+    """Base class of every motion planning error."""
 
 
 class InfeasibleTargetError(MotionError):
     """The requested gripper orientation violates a placing constraint (checked before IK)."""
 
-    code = "infeasible_alignment"
-
 
 class IKNotConvergedError(MotionError):
     """No IK seed converged. ``best_error`` is the smallest residual reached (rad + m, summed norms)."""
-
-    code = "ik_failed"
 
     def __init__(self, message: str, best_error: float):
         super().__init__(f"{message} (best residual {best_error:.3g})")
@@ -28,10 +23,6 @@ class IKNotConvergedError(MotionError):
 class LimitsViolatedError(MotionError):
     """A configuration or trajectory exceeds joint position, velocity or acceleration limits."""
 
-    code = "limits_violated"
-
 
 class ParameterisationError(MotionError):
     """TOPP-RA could not time-parameterise the path."""
-
-    code = "parameterisation_failed"

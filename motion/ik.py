@@ -151,17 +151,20 @@ def default_seeds(
     model: RobotModel, q_current: np.ndarray, count: int = 20, extra: Sequence[np.ndarray] = ()
 ) -> np.ndarray:
     """The current configuration, the caller's placing configurations, then deterministic
-    perturbations of the current configuration (arm joints +-0.6 rad, torso unchanged)."""
+    perturbations of the current configuration (arm joints +-0.6 rad, the lift joint unchanged)."""
     lim = model.limits
     q_current = np.asarray(q_current, dtype=float)
+    lift = model.lift_index
     seeds = [q_current]
     for s in extra:
         s = np.clip(np.asarray(s, dtype=float), lim.lower, lim.upper).copy()
-        s[0] = q_current[0]
+        if lift is not None:
+            s[lift] = q_current[lift]
         seeds.append(s)
     rng = np.random.default_rng(12345)
     scale = np.full(model.nq, 0.6)
-    scale[0] = 0.0
+    if lift is not None:
+        scale[lift] = 0.0
     while len(seeds) < count:
         seeds.append(np.clip(q_current + rng.uniform(-1, 1, model.nq) * scale, lim.lower, lim.upper))
     return np.array(seeds[:count])

@@ -126,6 +126,16 @@ def time_parameterise(
     return out
 
 
+def paced(waypoints: np.ndarray, limits: JointLimits, step: float, speed: float, dt: float = 0.001) -> JointTrajectory:
+    """Time a path whose consecutive waypoints are ``step`` apart in some task quantity (m of TCP
+    travel, rad of turn) so that quantity moves at most ``speed`` per second: each joint's velocity
+    limit becomes its largest change per unit of the quantity times ``speed``, then TOPP-RA."""
+    wps = np.asarray(waypoints, dtype=float)
+    per_unit = np.abs(np.diff(wps, axis=0)).max(axis=0) / step
+    v = np.minimum(limits.velocity, np.maximum(per_unit * speed, 1e-6))
+    return time_parameterise(wps, JointLimits(limits.names, limits.lower, limits.upper, v, limits.acceleration), dt=dt)
+
+
 def _short_move(q0: np.ndarray, q1: np.ndarray, limits: JointLimits, safety: float, dt: float) -> JointTrajectory:
     """Trapezoid along the straight joint line with the path speed/acceleration that keeps every
     joint within its (scaled) limits."""

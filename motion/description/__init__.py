@@ -1,62 +1,55 @@
-"""Robot description: TIAGo (example-robot-data, ``tiago_no_hand``) plus our Myrmex gripper.
+"""Robot descriptions: a robot's URDF (from example-robot-data or a file) plus, optionally, our
+parallel gripper with two tactile pads, assembled into one URDF that loads in Pinocchio and pybullet.
 
-The combined URDF is assembled at run time: TIAGo's ``package://example-robot-data/robots/`` mesh
-paths are resolved against the installed example-robot-data (never copied), and the gripper of
-``myrmex_gripper.xml`` is attached to ``wrist_ft_tool_link``. The same file loads in Pinocchio
-and pybullet.
+Nothing here knows a particular robot: the robot profile (``place_skill.robot_profile``) says which
+URDF, which links to strip (e.g. the Panda's own hand) and where the gripper attaches.
+``package://example-robot-data/robots/`` mesh paths are resolved against the installed
+example-robot-data (never copied). The assembled file is cached per content.
 
-Frames of the gripper (G = ``gripper_tcp_link``): z_G approach (palm -> fingertips), y_G closing
-direction (right pad -> left pad), x_G = y_G x z_G. G lies midway between the pad centres when
-the fingers are symmetric, 0.15 m along z_G from the palm origin.
+Frames of our gripper (G = ``gripper_tcp_link``): z_G approach (palm -> fingertips), y_G closing
+direction (right pad -> left pad), x_G = y_G x z_G. G lies midway between the pad surfaces when the
+fingers are symmetric; all gripper links share G's axes.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 import sysconfig
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 
-ARM_JOINTS: tuple[str, ...] = ("torso_lift_joint",) + tuple(f"arm_{i}_joint" for i in range(1, 8))
-FINGER_JOINTS: tuple[str, str] = ("gripper_left_finger_joint", "gripper_right_finger_joint")
-PAD_LINKS: tuple[str, str] = ("gripper_left_finger_link", "gripper_right_finger_link")
-TCP_FRAME = "gripper_tcp_link"
-WRIST_FRAME = "wrist_ft_link"
-FT_JOINT = "gripper_ft_joint"
-PALM_LINK = "gripper_base_link"
-GRIPPER_LINKS: tuple[str, ...] = (PALM_LINK, *PAD_LINKS, TCP_FRAME)
-
-PAD_SIZE = 0.08  # m, square sensing surface
-PAD_TAXELS = 16
-TAXEL_PITCH = PAD_SIZE / PAD_TAXELS  # 5 mm
-FINGER_OPEN = 0.045  # m, each finger's q when open
-FINGER_LIMIT = 0.05
-TCP_FROM_PALM = 0.15  # m along z_G
-
 _ERD_SUBDIR = ("cmeel.prefix", "share", "example-robot-data", "robots")
 _PACKAGE_PREFIX = "package://example-robot-data/robots/"
+GRIPPERS = ("myrmex_gripper",)
+
+
+class DescriptionError(ValueError):
+    """A robot description cannot be found or assembled."""
 
 
 def robots_dir() -> Path:
-    """Directory of example-robot-data's ``robots`` folder (env ``PLACE_BY_TOUCH_ROBOTS_DIR`` wins)."""
+    """example-robot-data's ``robots`` folder (env ``PLACE_BY_TOUCH_ROBOTS_DIR`` wins)."""
     env = os.environ.get("PLACE_BY_TOUCH_ROBOTS_DIR")
     candidates = [Path(env)] if env else []
     for key in ("purelib", "platlib"):
         candidates.append(Path(sysconfig.get_paths()[key]).joinpath(*_ERD_SUBDIR))
     for c in candidates:
-        if (c / "tiago_description" / "robots" / "tiago_no_hand.urdf").is_file():
+        if c.is_dir() and any(c.iterdir()):
             return c
-    raise FileNotFoundError(
-        "example-robot-data's TIAGo not found (looked in "
-        + ", ".join(str(c) for c in candidates)
+    raise DescriptionError(
+        "example-robot-data not found (looked in " + ", ".join(str(c) for c in candidates)
         + "); install 'example-robot-data' or set PLACE_BY_TOUCH_ROBOTS_DIR"
     )
 
 
-def gripper_xml() -> str:
-    """The gripper's URDF fragment (links and joints, no <robot> element)."""
-    return resources.files("motion.description").joinpath("myrmex_gripper.xml").read_text()
+def gripper_xml(name: str = "myrmex_gripper") -> str:
+    """A gripper's URDF fragment (links and joints, no <robot> element), with placeholders."""
+    if name not in GRIPPERS:
+        raise DescriptionError(f"unknown gripper {name!r}; known: {', '.join(GRIPPERS)}")
+    return resources.files("motion.description").joinpath(f"{name}.xml").read_text()
 
 
 def _cache_dir() -> Path:
@@ -66,15 +59,45 @@ def _cache_dir() -> Path:
     return d
 
 
-def tiago_myrmex_urdf() -> Path:
-    """Path of the combined TIAGo + Myrmex gripper URDF (written once per content, cached)."""
-    rd = robots_dir()
-    tiago = (rd / "tiago_description" / "robots" / "tiago_no_hand.urdf").read_text()
-    tiago = tiago.replace(_PACKAGE_PREFIX, str(rd) + "/")
-    end = tiago.rindex("</robot>")
-    text = tiago[:end] + gripper_xml() + "\n</robot>\n"
+def _strip(text: str, links: Sequence[str]) -> str:
+    """Remove the named links and every joint whose parent or child is one of them."""
+    for link in links:
+        text, n = re.subn(rf'<link name="{re.escape(link)}"(?:\s*/>|>.*?</link>)', "", text, flags=re.S)
+        if n != 1:
+            raise DescriptionError(f"link {link!r} to remove not found in the robot URDF")
+    for m in list(re.finditer(r"<joint\b.*?</joint>", text, flags=re.S)):
+        if any(f'link="{link}"' in m.group(0) for link in links):
+            text = text.replace(m.group(0), "")
+    return text
+
+
+def assemble_urdf(
+    robot_urdf: str | Path,
+    gripper: str | None = "myrmex_gripper",
+    attach_link: str = "",
+    xyz: Sequence[float] = (0.0, 0.0, 0.0),
+    rpy: Sequence[float] = (0.0, 0.0, 0.0),
+    remove_links: Sequence[str] = (),
+    name: str = "robot",
+) -> Path:
+    """Path of ``robot_urdf`` with ``remove_links`` stripped and ``gripper`` attached to
+    ``attach_link`` at (xyz m, rpy rad); package:// mesh paths of example-robot-data resolved."""
+    path = Path(robot_urdf)
+    if not path.is_file():
+        raise DescriptionError(f"robot URDF {path} not found")
+    text = path.read_text()
+    if _PACKAGE_PREFIX in text:
+        text = text.replace(_PACKAGE_PREFIX, str(robots_dir()) + "/")
+    text = _strip(text, remove_links)
+    if gripper:
+        if f'<link name="{attach_link}"' not in text:
+            raise DescriptionError(f"gripper attach link {attach_link!r} not in {path.name}")
+        frag = gripper_xml(gripper).replace("{parent}", attach_link)
+        frag = frag.replace("{xyz}", " ".join(f"{v:.12g}" for v in xyz)).replace("{rpy}", " ".join(f"{v:.12g}" for v in rpy))
+        end = text.rindex("</robot>")
+        text = text[:end] + frag + "\n</robot>\n"
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
-    out = _cache_dir() / f"tiago_myrmex_{digest}.urdf"
+    out = _cache_dir() / f"{name}_{digest}.urdf"
     if not out.exists():
         tmp = out.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(text)

@@ -1,5 +1,6 @@
 <!--
-  Parallel-jaw gripper with two Myrmex-like tactile pads, attached to TIAGo's wrist_ft_tool_link.
+  Parallel-jaw gripper of ours with two tactile pads. motion.description.assemble_urdf attaches it to
+  a robot link: {parent}, {xyz} and {rpy} are filled in from the robot profile's description.gripper.
   Frames (all gripper links share the axes of the TCP frame G):
     z_G: approach, out of the palm towards the fingertips
     y_G: closing direction, from the right pad towards the left pad
@@ -7,7 +8,7 @@
   gripper_ft_joint is the wrist force/torque sensor joint (zero travel).
   Each finger joint value q (m) is the distance from G's y=0 plane to that pad's contact surface,
   so the opening between the pads is q_left + q_right.
-  Pads: 80 x 80 mm sensing surface, 16 x 16 taxels at 5 mm pitch, centred on the pad.
+  Pads: 80 x 80 mm finger faces; the taxel grid on them is the sensor profile's (estimators/sensors).
 -->
 <link name="gripper_base_link">
   <inertial><origin xyz="0 0 0.015"/><mass value="0.30"/>
@@ -19,8 +20,8 @@
 <!-- The wrist F/T joint is a revolute joint with zero travel (held by a stiff motor in simulation)
      rather than a fixed one, so that pybullet keeps it when it merges fixed links for speed. -->
 <joint name="gripper_ft_joint" type="revolute">
-  <parent link="wrist_ft_tool_link"/><child link="gripper_base_link"/>
-  <origin rpy="0 1.5707963267948966 0" xyz="0 0 0"/>
+  <parent link="{parent}"/><child link="gripper_base_link"/>
+  <origin rpy="{rpy}" xyz="{xyz}"/>
   <axis xyz="0 0 1"/>
   <limit lower="0.0" upper="0.0" effort="1000" velocity="0.0"/>
 </joint>
