@@ -1,49 +1,77 @@
-"""Skill parameters: defaults, validation, and their blackboard keys."""
+"""Skill parameters: defaults, ranges, validation. Units: m, m/s, s, rad, N, normalised taxel units.
+
+``PlaceConfig`` is fixed when the tree is built. Those in ``BLACKBOARD_PARAMETERS`` are also
+blackboard keys under the subtree's namespace, so a user (or the ROS node) can change them between
+runs; every one of them is validated in the first phase, before the robot moves.
+"""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields
 
+import numpy as np
+
 DEFAULT_NAMESPACE = "/place_by_touch"
+CARTESIAN_SPEED_LIMIT = 0.25  # m/s: cap on a Cartesian descent (robots without a lift joint)
 
 
 @dataclass(frozen=True)
 class PlaceConfig:
-    """Parameters of PlaceByTouch (units: m, m/s, s, rad). Those in ``BLACKBOARD_PARAMETERS`` are
-    also blackboard keys, read when a phase starts, so a user (or the ROS node) can change them
-    between runs."""
+    """Parameters of PlaceByTouch. Blackboard ones: ``estimator``, ``contact_threshold``,
+    ``descent_speed``, ``max_travel``, ``retreat_distance``, ``verify_contact``,
+    ``probe_on_low_confidence``."""
 
     estimator: str = "tactile"
     estimator_kwargs: dict = field(default_factory=dict)
-    contact_threshold: float = 0.002
-    contact_calibration_samples: int = 20
-    descent_speed: float = 0.05
-    max_travel: float = 0.30
-    descent: str = "torso"  # torso | cartesian
-    retreat_distance: float = 0.10
-    retreat_speed: float = 0.05
+    # sensing
+    sensor_wait: float = 1.0  # s a phase waits for fresh sensor data before failing with sensor_dropout
+    frozen_time: float = 0.25  # s of bit-identical frames (with contact) after which a stream counts as frozen
+    estimate_window: float = 0.1  # s of frames whose median the estimate uses
+    estimate_max_jump: float = 0.05  # rad the window's halves may disagree by
+    # alignment
     path: str = "kept_in_place"  # kept_in_place | joint_line
     alignment_tolerance: float = 0.03  # rad between the commanded and reached placing normal
-    settle_time: float = 0.3  # s to hold still after the alignment before the descent calibrates
-    estimate_timeout: float = 2.0
+    settle_time: float = 0.3  # s to hold still after the alignment
+    slip_threshold: float = 0.2  # rad the re-estimated placing normal may move during the alignment
+    # descent and contact
+    contact_threshold: float = 4.0  # free-air standard deviations each pad's reading must move at a contact
+    contact_force: float = 0.5  # N: drop of the wrist's carried load that confirms a contact
+    contact_calibration_samples: int = 20
+    descent_speed: float = 0.03  # m/s, about the paper's 2.9 cm/s
+    max_travel: float = 0.30
+    force_limit: float = 15.0  # N: wrist force change that stops any motion at once (excessive_force)
+    # verify and correct at contact
+    verify_contact: bool = True
+    probe_on_low_confidence: bool = True
+    edge_offset: float = 0.01  # m between G and the contact point beyond which the object touches with an edge
+    flat_shift: float = 0.006  # m the contact point moves inwards when the face lands flat during a pivot
+    max_pivot: float = 0.6  # rad of the longest corrective pivot
+    pivot_speed: float = 0.1  # rad/s
+    max_corrections: int = 2
+    # release
+    support_fraction: float = 0.6  # of the object's weight the table must carry before opening
+    drop_fraction: float = 0.5  # of the weight lost by the wrist while opening that means a fall
+    retreat_distance: float = 0.10
+    retreat_speed: float = 0.05
+    # per-phase timeouts on the robot's clock
+    estimate_timeout: float = 3.0
     align_timeout: float = 20.0
     lower_timeout: float = 15.0
-    release_timeout: float = 10.0
+    verify_timeout: float = 40.0
+    release_timeout: float = 15.0
 
     def __post_init__(self):
-        for name in ("contact_threshold", "descent_speed", "max_travel", "retreat_speed", "alignment_tolerance",
-                     "estimate_timeout", "align_timeout", "lower_timeout", "release_timeout"):
-            v = getattr(self, name)
-            if not isinstance(v, int | float) or isinstance(v, bool) or not v > 0:
-                raise ValueError(f"PlaceConfig.{name} must be a positive number, got {v!r}")
-        if not isinstance(self.retreat_distance, int | float) or self.retreat_distance < 0:
-            raise ValueError("PlaceConfig.retreat_distance must be >= 0")
-        if self.descent not in ("torso", "cartesian"):
-            raise ValueError("PlaceConfig.descent must be 'torso' or 'cartesian'")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name in RANGES:
+                if (why := check_range(f.name, v)) is not None:
+                    raise ValueError(f"PlaceConfig.{why}")
         if self.path not in ("kept_in_place", "joint_line"):
             raise ValueError("PlaceConfig.path must be 'kept_in_place' or 'joint_line'")
         if not isinstance(self.estimator, str) or not self.estimator:
             raise ValueError("PlaceConfig.estimator must be a non-empty string")
+        if not isinstance(self.estimator_kwargs, dict):
+            raise ValueError("PlaceConfig.estimator_kwargs must be a dict")
 
     @classmethod
     def from_kwargs(cls, **kw) -> PlaceConfig:
@@ -57,27 +85,53 @@ class PlaceConfig:
         return asdict(self)
 
 
+# name: (low, high, kind) inclusive; kind "bool" and "int" besides numbers
+RANGES: dict[str, tuple] = {
+    "sensor_wait": (0.0, 10.0, "float"), "frozen_time": (0.01, 10.0, "float"), "estimate_window": (0.0, 2.0, "float"),
+    "estimate_max_jump": (1e-3, 1.0, "float"), "alignment_tolerance": (1e-3, 0.5, "float"), "settle_time": (0.0, 5.0, "float"),
+    "slip_threshold": (0.01, 1.5, "float"), "contact_threshold": (1.0, 100.0, "float"), "contact_force": (0.05, 20.0, "float"),
+"contact_calibration_samples": (1, 500, "int"),
+    "descent_speed": (1e-3, CARTESIAN_SPEED_LIMIT, "float"), "max_travel": (1e-3, 0.6, "float"),
+    "force_limit": (1.0, 200.0, "float"), "verify_contact": (0, 1, "bool"), "probe_on_low_confidence": (0, 1, "bool"),
+    "edge_offset": (1e-3, 0.1, "float"), "flat_shift": (1e-3, 0.05, "float"), "max_pivot": (0.05, 1.5, "float"),
+    "pivot_speed": (0.01, 1.0, "float"), "max_corrections": (0, 10, "int"),
+    "support_fraction": (0.0, 1.0, "float"), "drop_fraction": (0.05, 1.0, "float"), "retreat_distance": (0.0, 0.5, "float"),
+    "retreat_speed": (1e-3, CARTESIAN_SPEED_LIMIT, "float"), "estimate_timeout": (0.1, 600.0, "float"),
+    "align_timeout": (0.1, 600.0, "float"), "lower_timeout": (0.1, 600.0, "float"), "verify_timeout": (0.1, 600.0, "float"),
+    "release_timeout": (0.1, 600.0, "float"),
+}
 # parameters that live on the blackboard (the rest are fixed when the tree is built)
-BLACKBOARD_PARAMETERS = ("estimator", "contact_threshold", "descent_speed", "max_travel", "retreat_distance")
-# keys the behaviours write
-OUTPUT_KEYS = ("estimate", "observation", "correction", "contact", "result", "error")
+BLACKBOARD_PARAMETERS = (
+    "estimator", "contact_threshold", "descent_speed", "max_travel", "retreat_distance", "verify_contact",
+    "probe_on_low_confidence",
+)
 
 
-def validate_parameter(name: str, value) -> str | None:
-    """None if ``value`` is acceptable for blackboard parameter ``name``, else the reason."""
+def check_range(name: str, value) -> str | None:
+    """None if ``value`` suits parameter ``name`` (see RANGES), else the reason."""
+    lo, hi, kind = RANGES[name]
+    if kind == "bool":
+        return None if isinstance(value, bool) else f"{name} must be true or false, got {value!r}"
+    if kind == "int":
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    else:
+        ok = isinstance(value, int | float) and not isinstance(value, bool) and bool(np.isfinite(value))
+    if not ok or not (lo <= value <= hi):
+        return f"{name} must be {'an integer' if kind == 'int' else 'a number'} in [{lo}, {hi}], got {value!r}"
+    return None
+
+
+def validate_parameter(name: str, value, max_descent_speed: float | None = None) -> str | None:
+    """None if ``value`` is acceptable for blackboard parameter ``name``, else the reason.
+    ``max_descent_speed``: the robot's limit (its lift joint's velocity limit)."""
     if name == "estimator":
         from estimators import available
 
         if not isinstance(value, str) or value not in available():
             return f"unknown estimator {value!r}; available: {', '.join(available())}"
         return None
-    limits = {
-        "contact_threshold": (1e-4, 0.5),
-        "descent_speed": (1e-3, 0.07),  # TIAGo's torso velocity limit
-        "max_travel": (1e-3, 0.35),
-        "retreat_distance": (0.0, 0.35),
-    }
-    lo, hi = limits[name]
-    if not isinstance(value, int | float) or isinstance(value, bool) or not (lo <= value <= hi):
-        return f"{name} must be a number in [{lo}, {hi}], got {value!r}"
+    if (why := check_range(name, value)) is not None:
+        return why
+    if name == "descent_speed" and max_descent_speed is not None and value > max_descent_speed + 1e-12:
+        return f"descent_speed {value} m/s exceeds this robot's limit of {max_descent_speed:g} m/s"
     return None

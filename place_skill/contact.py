@@ -1,19 +1,32 @@
-"""Table-contact detection on the tactile stream (paper Sec. III-C: a spike in tactile sensation).
+"""Evidence of a table contact (paper Sec. III-C, made safe): force, touch and motion, each
+against a free-air reference, and the decision rule that makes them agree.
 
-While moving in free air the detector takes the median of each pad's mean pressure over
-``calibration_samples`` frames as its reference; afterwards it fires when either pad's mean pressure
-rises above its reference by more than ``threshold`` (normalised units) for ``consecutive`` frames
-in a row (pressing the object onto the table loads the pads). A drop by more than
-``slip_threshold`` means the object slipped in the grasp (``slipped``): no contact, but not safe to
-go on either. The mean over 256 taxels shrinks read noise 16x (0.004 -> 0.00025 at the default sensor
-noise), so the default threshold sits 8 sigma above it.
+Per frame the :class:`ContactDetector` reports :class:`Evidence`:
 
-Unlike the authors' fixed reference, the reference then follows slow changes with an exponential
-moving average of time constant ``drift_time_constant`` (s; 0 keeps it fixed), frozen while a change
-is above the threshold. A grasp under motion creeps (measured in simulation: one pad's mean
-pressure rose 0.006 within 0.45 s of free-air descent after a large rotation), while a table contact
-at 5 cm/s is a step of ~0.01 within one or two frames: the tracker ignores the first and keeps the
-second. A ramp of slope r leaves a lag of r * tau, so keep tau * (slowest creep) below the threshold.
+* **force**: the drop of the load the wrist carries (``place_skill.robot.carried_load``; the table
+  takes part of it), on a robot with a wrist F/T sensor: more than ``force`` N.
+* **touch**: how far each pad's image has moved from its free-air trend (the L1 distance from an
+  exponential moving average of the image), in units of that distance's own free-air spread (a
+  z-score against the running mean and standard deviation of the distance). A support force from
+  below changes the friction load both pads carry, which both read (the foam's shear crosstalk),
+  and redistributes the pressure: the pattern changes even where the mean barely does (measured:
+  a 7 N contact moved a pad's mean by 1e-4 but its L1 distance 5-fold).
+  The pads' largest |z| over the last ``agreement_frames`` frames must add up to twice
+  ``threshold``: both pads moving, or one moving strongly while the other is saturated or sees
+  its contact change little (the realistic pads react unevenly: one dips while the other rises;
+  the sign is not used). The z-score adapts to the sensor: a sparse, saturating pad whose pattern
+  wanders in free air needs a larger step than a clean one.
+* **stall**: the descent lags behind its command by more than ``stall_error`` m.
+* **overload**: the load changed by more than ``force_limit`` N: stop, whatever else is seen.
+* **slip**: a pad's reading fell by more than ``slip_fraction`` of its free-air value for two
+  frames while no force says "table": the object slides out of the grasp.
+
+The rule (``place_skill.behaviours.descent``): the descent stops at the *first* frame of force
+evidence (without F/T: of touch evidence), which keeps the table force low (at 3 cm/s it builds
+~3 N per 10 ms tick), then holds still and accepts the contact only if, within ``confirm_time``,
+touch agrees with force (without F/T: touch persists and the arm stalled or stays blocked). A
+force glitch the pads do not confirm, a noise burst or a spike on the pads that no force
+confirms, a single pad: none is a contact. Measurements behind the thresholds: docs/design.md.
 """
 
 from __future__ import annotations
@@ -25,59 +38,123 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ContactConfig:
-    threshold: float = 0.002
+    threshold: float = 4.0  # free-air standard deviations each pad's mean reading must move
+    sigma_floor: float = 5e-5  # smallest standard deviation of a pad's mean reading (absolute)
+    sigma_relative_floor: float = 0.003  # ... and relative to the pad's free-air mean
+    variability_time_constant: float = 0.3  # s, of the running variance
+    agreement_frames: int = 5
+    force: float = 0.5  # N
     calibration_samples: int = 20
-    consecutive: int = 2
-    drift_time_constant: float = 0.05  # s
-    sample_period: float = 0.01  # s, used when update() is not given timestamps
-    slip_threshold: float = 0.01  # a drop of a pad's mean pressure this large means the grasp slipped
+    drift_time_constant: float = 0.05  # s (0 keeps the references fixed)
+    slip_fraction: float = 0.3
+    stall_error: float = 0.004  # m
+    force_limit: float = 15.0  # N
+    sample_period: float = 0.01  # s, used for the first frame's time step
 
     def __post_init__(self):
-        if not (0 < self.threshold < 1):
-            raise ValueError(f"contact threshold must lie in (0, 1), got {self.threshold}")
-        if self.calibration_samples < 1 or self.consecutive < 1:
-            raise ValueError("calibration_samples and consecutive must be >= 1")
-        if not (0 < self.slip_threshold < 1):
-            raise ValueError("slip_threshold must lie in (0, 1)")
+        if not self.threshold > 0 or not self.sigma_floor > 0 or self.sigma_relative_floor < 0:
+            raise ValueError(f"contact threshold and sigma floors must be positive, got {self.threshold}, {self.sigma_floor}")
+        if self.calibration_samples < 1 or self.agreement_frames < 1:
+            raise ValueError("calibration_samples and agreement_frames must be >= 1")
+        if not (0 < self.slip_fraction < 1) or not self.force > 0 or not self.force_limit > self.force:
+            raise ValueError("slip_fraction must lie in (0, 1), force > 0 and force_limit > force")
         if self.drift_time_constant < 0 or self.sample_period <= 0:
             raise ValueError("drift_time_constant must be >= 0 and sample_period > 0")
 
 
+@dataclass(frozen=True)
+class Evidence:
+    force: bool = False
+    touch: bool = False
+    stall: bool = False
+    overload: bool = False
+    slip: bool = False
+    calibrated: bool = False
+
+
 class ContactDetector:
-    def __init__(self, config: ContactConfig = ContactConfig()):
+    """Feed frames with :meth:`update`. ``freeze()`` stops the references following the signal
+    (while the descent holds still to confirm a contact)."""
+
+    def __init__(self, config: ContactConfig = ContactConfig(), has_force: bool = True):
         self.config = config
+        self.has_force = has_force
         self.reset()
 
     def reset(self) -> None:
-        self._cal: list[np.ndarray] = []
-        self.reference: np.ndarray | None = None
-        self._hits = 0
-        self._slips = 0
-        self.slipped = False
+        self._cal: list[tuple[np.ndarray, float | None]] = []
+        self.reference: np.ndarray | None = None  # per-pad mean reading
+        self.image: np.ndarray | None = None  # the free-air image trend
+        self.l1_mean: np.ndarray | None = None
+        self.l1_var: np.ndarray | None = None
+        self.force_reference: float | None = None
         self._t: float | None = None
+        self._frame = 0
+        self._recent: list[np.ndarray] = []
+        self._slips = 0
+        self.frozen = False
         self.last_change = np.zeros(2)
+        self.last_z = np.zeros(2)
+        self.last_force_change: float | None = None
 
     @property
     def calibrated(self) -> bool:
         return self.reference is not None
 
-    def update(self, tactile: np.ndarray, t: float | None = None) -> bool:
-        """Feed one frame (2, 16, 16) taken at time ``t`` (s); True once contact is detected."""
-        means = np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1)
-        dt = self.config.sample_period if t is None or self._t is None else max(t - self._t, 0.0)
+    def freeze(self) -> None:
+        self.frozen = True
+
+    def describe(self) -> str:
+        zs = ", ".join(f"{z:+.1f}" for z in self.last_z)
+        f = "" if self.last_force_change is None else f", wrist load {self.last_force_change:+.2f} N"
+        return f"pads {zs} sigma{f}"
+
+    def update(self, tactile: np.ndarray, t: float, load: float | None = None, tracking_error: float = 0.0) -> Evidence:
+        """One frame: tactile (2, rows, columns), time (s), the wrist's carried load (N, None
+        without F/T) and the descent's tracking error (m)."""
+        c = self.config
+        img = np.asarray(tactile, dtype=float)
+        means = img.reshape(2, -1).mean(axis=1)
+        dt = c.sample_period if self._t is None else max(t - self._t, 0.0)
         self._t = t
         if self.reference is None:
-            self._cal.append(means)
-            if len(self._cal) >= self.config.calibration_samples:
-                self.reference = np.median(self._cal, axis=0)
-            return False
+            self._cal.append((means, load, img))
+            forces = [f for _, f, _ in self._cal if f is not None]
+            if len(self._cal) >= c.calibration_samples:
+                cal = np.array([m for m, _, _ in self._cal])
+                self.reference = np.median(cal, axis=0)
+                imgs = np.array([i for _, _, i in self._cal])
+                self.image = np.median(imgs, axis=0)
+                l1 = np.abs(imgs - self.image).reshape(len(imgs), 2, -1).sum(axis=2)
+                self.l1_mean, self.l1_var = l1.mean(axis=0), l1.var(axis=0)
+                self.force_reference = float(np.median(forces)) if forces else None
+            elif self.has_force and len(forces) >= 2:
+                # still calibrating: a load drop against the median so far is force evidence already
+                dF = forces[-1] - float(np.median(forces[:-1]))
+                self.last_force_change = dF
+                return Evidence(force=dF < -c.force, overload=abs(dF) > c.force_limit)
+            return Evidence()
         self.last_change = means - self.reference
-        rise = self.last_change > self.config.threshold
-        drop = self.last_change < -self.config.slip_threshold
-        self._hits = self._hits + 1 if np.any(rise) else 0
-        self._slips = self._slips + 1 if np.any(drop) else 0
-        self.slipped = self.slipped or self._slips >= self.config.consecutive
-        tau = self.config.drift_time_constant
-        if tau > 0 and not np.any(rise | (self.last_change < -self.config.threshold)):
-            self.reference = self.reference + (1.0 - np.exp(-dt / tau)) * self.last_change
-        return self._hits >= self.config.consecutive
+        l1 = np.abs(img - self.image).reshape(2, -1).sum(axis=1)
+        sigma = np.sqrt(self.l1_var + np.maximum(c.sigma_floor * img[0].size, c.sigma_relative_floor * self.reference * img[0].size) ** 2)
+        self.last_z = (l1 - self.l1_mean) / sigma
+        dF = None if (load is None or self.force_reference is None) else load - self.force_reference
+        self.last_force_change = dF
+        self._frame += 1
+        moved = self.last_z > c.threshold
+        self._recent = [*self._recent[-(c.agreement_frames - 1):], np.maximum(self.last_z, 0.0)]
+        touch = bool(np.max(self._recent, axis=0).sum() >= 2 * c.threshold)
+        force = bool(self.has_force and dF is not None and dF < -c.force)
+        falling = bool(np.any(self.last_change < -c.slip_fraction * np.maximum(self.reference, c.sigma_floor)))
+        self._slips = self._slips + 1 if (falling and not force) else 0
+        if not self.frozen and c.drift_time_constant > 0 and not np.any(moved) and not force:
+            a = 1.0 - np.exp(-dt / c.drift_time_constant)
+            self.reference = self.reference + a * self.last_change
+            self.image = self.image + a * (img - self.image)
+            b = 1.0 - np.exp(-dt / c.variability_time_constant)
+            self.l1_var = self.l1_var + b * ((l1 - self.l1_mean) ** 2 - self.l1_var)
+            self.l1_mean = self.l1_mean + b * (l1 - self.l1_mean)
+            if dF is not None:
+                self.force_reference += a * dF
+        return Evidence(force, touch, tracking_error > c.stall_error,
+                        dF is not None and abs(dF) > c.force_limit, self._slips >= 2, True)

@@ -8,7 +8,38 @@ from py_trees.common import Status
 
 from motion.descent import cartesian_line
 from motion.trajectory import time_parameterise
+from place_skill.errors import FailureCode
+from place_skill.ports import PlaceResult
 from place_skill.robot import MotionState, Robot
+
+# failures after which a second attempt (another estimator) may run: nothing has moved the object
+# onto the table yet, and the cause is not one a retry would meet again
+RETRYABLE = frozenset({FailureCode.INVALID_INPUT, FailureCode.NO_CONTACT, FailureCode.LOW_CONFIDENCE,
+                       FailureCode.INFEASIBLE_ALIGNMENT, FailureCode.IK_FAILED, FailureCode.PARAMETERISATION_FAILED,
+                       FailureCode.INTERNAL_ERROR, FailureCode.OBJECT_SLIPPED})
+
+
+class CanRetry(py_trees.behaviour.Behaviour):
+    """SUCCESS when the last PlaceByTouch run under ``namespace`` failed before the object touched
+    the table, in the estimate or align phase, for a reason a retry may cure (``RETRYABLE``);
+    FAILURE otherwise (never re-align an object that already stands or is pressed on the table)."""
+
+    def __init__(self, name: str = "CanRetry", namespace: str = "/place_by_touch"):
+        super().__init__(name)
+        self.bb = self.attach_blackboard_client(name=name, namespace=namespace)
+        self.bb.register_key("result", access=py_trees.common.Access.READ)
+
+    def update(self) -> Status:
+        r = self.bb.get("result") if self.bb.exists("result") else None
+        if not isinstance(r, PlaceResult) or r.success or r.touched_table or r.failed_phase not in ("estimate", "align"):
+            self.feedback_message = "no retry: " + ("no failed run" if not isinstance(r, PlaceResult) or r.success else
+                                                    f"the run failed in {r.failed_phase} (touched the table: {r.touched_table})")
+            return Status.FAILURE
+        if r.failure_code not in {c.value for c in RETRYABLE}:
+            self.feedback_message = f"no retry after {r.failure_code}"
+            return Status.FAILURE
+        self.feedback_message = f"retrying after {r.failure_code}"
+        return Status.SUCCESS
 
 
 class WaitForGrasp(py_trees.behaviour.Behaviour):

@@ -6,6 +6,7 @@
     ├── PlaceOrRetry (Selector, memory)
     │   ├── PlaceByTouch                  namespace /task/place, estimator from the caller
     │   └── Retry (Sequence, memory)
+    │       ├── CanRetry                  only if the first run failed before touching the table
     │       ├── UsePCA                    /task/place/estimator := "pca"
     │       └── PlaceByTouchRetry         same namespace, so the same parameters and outputs
     └── BackOff                           gripper straight back along its approach axis
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import py_trees
 
-from place_skill.task_behaviours import BackOff, WaitForGrasp
+from place_skill.task_behaviours import BackOff, CanRetry, WaitForGrasp
 from trees.place_by_touch import create_place_by_touch
 
 
@@ -28,6 +29,7 @@ def create_handover_place_task(
     place = create_place_by_touch("PlaceByTouch", namespace, estimator=estimator, **config)
     retry = py_trees.composites.Sequence("Retry", memory=True)
     retry.add_children([
+        CanRetry(namespace=namespace),
         py_trees.behaviours.SetBlackboardVariable(
             "UsePCA", variable_name=f"{namespace}/estimator", variable_value=fallback_estimator, overwrite=True
         ),

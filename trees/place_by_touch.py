@@ -13,13 +13,9 @@ from place_skill.behaviours import (
     EstimatePlacingNormal,
     LowerUntilContact,
     ReleaseAndRetract,
+    VerifyAndCorrect,
 )
-from place_skill.config import (
-    BLACKBOARD_PARAMETERS,
-    DEFAULT_NAMESPACE,
-    PlaceConfig,
-    validate_parameter,
-)
+from place_skill.config import BLACKBOARD_PARAMETERS, DEFAULT_NAMESPACE, PlaceConfig, validate_parameter
 from place_skill.robot import Robot
 
 
@@ -30,15 +26,18 @@ def create_place_by_touch(
     executor: Executor | None = None,
     placing_configurations=(),
     clock=None,
+    estimator_cache: dict | None = None,
     **config,
 ) -> py_trees.behaviour.Behaviour:
-    """A memory Sequence of the four phases, each under a Timeout on the robot's clock.
+    """A memory Sequence of the five phases, each under a Timeout on the robot's clock.
 
-    Buildable without ROS or a simulator (pass ``robot`` here or later via ``tree.setup(robot=...)``).
+    Buildable without ROS or a simulator (pass ``robot`` here or later via ``tree.setup(robot=...)``);
+    nothing in it is robot-specific: it reads the robot through the ``Robot`` protocol.
     ``config``: any :class:`~place_skill.config.PlaceConfig` field, e.g. ``estimator="pca"``. The
-    blackboard parameters (``estimator``, ``contact_threshold``, ``descent_speed``, ``max_travel``,
-    ``retreat_distance``) are written under ``namespace``: values given here overwrite the
-    blackboard, defaults do not. Raises ValueError for an unknown estimator or a bad value.
+    blackboard parameters (see ``place_skill.ports.PARAMETERS``) are written under ``namespace``:
+    values given here overwrite the blackboard, defaults do not. Raises ValueError for an unknown
+    estimator or a bad value. ``estimator_cache``: a dict (name -> estimator) to share loaded
+    estimators between trees (a model file takes ~0.2-1 s to load); default: this tree's own.
     """
     if not namespace.startswith("/") or "." in namespace:
         raise ValueError(f"namespace must be absolute and contain no '.', got {namespace!r}")
@@ -51,10 +50,12 @@ def create_place_by_touch(
             raise ValueError(why)
         writer.set(key, value, overwrite=key in config)
     common = {"namespace": namespace, "config": cfg, "robot": robot, "executor": executor}
+    cache = {} if estimator_cache is None else estimator_cache
     phases = [
-        (EstimatePlacingNormal("EstimatePlacingNormal", **common), cfg.estimate_timeout),
-        (AlignObject("AlignObject", placing_configurations=placing_configurations, **common), cfg.align_timeout),
+        (EstimatePlacingNormal("EstimatePlacingNormal", cache=cache, **common), cfg.estimate_timeout),
+        (AlignObject("AlignObject", placing_configurations=placing_configurations, cache=cache, **common), cfg.align_timeout),
         (LowerUntilContact("LowerUntilContact", **common), cfg.lower_timeout),
+        (VerifyAndCorrect("VerifyAndCorrect", **common), cfg.verify_timeout),
         (ReleaseAndRetract("ReleaseAndRetract", **common), cfg.release_timeout),
     ]
     seq = py_trees.composites.Sequence(name=name, memory=True)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import shutil
+import sys
 from pathlib import Path
 
 import py_trees
@@ -13,7 +15,8 @@ def render_tree(root: py_trees.behaviour.Behaviour, out_dir: str | Path, name: s
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if shutil.which("dot"):
-        return py_trees.display.render_dot_tree(root, name=name, target_directory=str(out))
+        with contextlib.redirect_stdout(sys.stderr):  # py_trees prints "Writing ..." lines: keep stdout for --json
+            return py_trees.display.render_dot_tree(root, name=name, target_directory=str(out))
     graph = py_trees.display.dot_tree(root)
     path = out / f"{name}.dot"
     path.write_text(graph.to_string())

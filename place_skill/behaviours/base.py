@@ -1,0 +1,145 @@
+"""Shared plumbing of the phases: declared ports, failure reporting, the exception boundary, the
+sensor guards and the wait for fresh data.
+
+Conventions (py_trees): configuration in ``__init__``, infrastructure in ``setup(robot=...)``,
+per-run state in ``initialise``, a non-blocking ``update``, cleanup in ``terminate``. A failing
+phase stops the robot, writes ``<ns>/error`` (a ``Failure``), fills the result and sets its
+``feedback_message``; a preempted phase (``terminate(INVALID)``) stops the robot too; no exception
+escapes into the tree.
+"""
+
+from __future__ import annotations
+
+import traceback
+from concurrent.futures import Executor
+
+import numpy as np
+import py_trees
+from py_trees.common import Access, Status
+
+from place_skill.config import DEFAULT_NAMESPACE, PlaceConfig
+from place_skill.errors import Failure, FailureCode
+from place_skill.executor import thread_executor
+from place_skill.ports import PORTS, PlaceResult
+from place_skill.robot import Robot, carried_load
+from place_skill.sensing import Refusal, StreamGuard
+
+
+class PhaseBehaviour(py_trees.behaviour.Behaviour):
+    """Base of the five phases. Subclasses set ``phase`` (a key of ``ports.PORTS``) and implement
+    ``_start`` (in ``initialise``) and ``_step`` (in ``update``)."""
+
+    phase = "phase"
+
+    def __init__(self, name: str, namespace: str = DEFAULT_NAMESPACE, config: PlaceConfig | None = None,
+                 robot: Robot | None = None, executor: Executor | None = None):
+        super().__init__(name=name)
+        self.namespace = namespace
+        self.config = config or PlaceConfig()
+        self.robot = robot
+        self.executor = executor
+        self.blackboard = self.attach_blackboard_client(name=name, namespace=namespace)
+        reads, writes = PORTS[self.phase]
+        for k in reads:
+            self.blackboard.register_key(k, access=Access.READ)
+        for k in writes:
+            self.blackboard.register_key(k, access=Access.WRITE)
+        self._finished = True
+        self._moving = False
+        self._t0 = 0.0
+
+    def setup(self, **kwargs) -> None:
+        robot = kwargs.get("robot", self.robot)
+        if robot is None:
+            raise RuntimeError(f"{self.name}: setup() needs robot=<Robot> (or pass robot to the constructor)")
+        self.robot = robot
+        if "executor" in kwargs:
+            self.executor = kwargs["executor"]
+        if self.executor is None:
+            self.executor = thread_executor()
+
+    # -- blackboard ---------------------------------------------------------------------------
+    def get(self, key: str):
+        """A port's value (None when unset)."""
+        return self.blackboard.get(key) if self.blackboard.exists(key) else None
+
+    def param(self, name: str):
+        v = self.get(name)
+        return getattr(self.config, name) if v is None else v
+
+    def result(self) -> PlaceResult:
+        r = self.get("result")
+        if not isinstance(r, PlaceResult):
+            r = PlaceResult(estimator=str(self.param("estimator")) if "estimator" in PORTS[self.phase][0] else "")
+            self.blackboard.set("result", r)
+        return r
+
+    # -- failure ------------------------------------------------------------------------------
+    def fail(self, code: FailureCode, message: str) -> Status:
+        """Stop the robot, report the failure and return FAILURE."""
+        self._finished, self._moving = True, False
+        if self.robot is not None:
+            self.robot.stop()
+        self.feedback_message = f"{code.value}: {message}"
+        self.blackboard.set("error", Failure(code, message, self.phase))
+        r = self.result()
+        r.success, r.failure_code, r.failure_message, r.failed_phase = False, code.value, message, self.phase
+        self.logger.warning(self.feedback_message)
+        return Status.FAILURE
+
+    def refuse(self, refusal: Refusal) -> Status:
+        return self.fail(refusal.code, refusal.reason)
+
+    # -- lifecycle ----------------------------------------------------------------------------
+    def initialise(self) -> None:
+        self._error: tuple[FailureCode, str] | None = None
+        self._finished, self._moving = False, False
+        self._t0 = self.robot.now() if self.robot is not None else 0.0
+        try:
+            self._start()
+        except Exception as exc:
+            self._error = (FailureCode.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+            self.logger.error(traceback.format_exc())
+
+    def update(self) -> Status:
+        if self.robot is None:
+            return self.fail(FailureCode.INTERNAL_ERROR, "no robot: call setup(robot=...) first")
+        if self._error is not None:
+            return self.fail(*self._error)
+        try:
+            status = self._step()
+        except Exception as exc:
+            self.logger.error(traceback.format_exc())
+            return self.fail(FailureCode.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+        if status is not Status.RUNNING:
+            self._finished = True
+            self.result().phase_times[self.phase] = [self._t0, self.robot.now()]
+        return status
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID and self.robot is not None and not self._finished:
+            if self._moving:
+                self.robot.stop()
+                self.feedback_message = "preempted: motion stopped"
+            self._moving = False
+
+    def _start(self) -> None: ...
+
+    def _step(self) -> Status: ...
+
+    # -- sensing ------------------------------------------------------------------------------
+    def guards(self) -> tuple[StreamGuard, StreamGuard]:
+        """Fresh tactile and wrench guards for this run."""
+        frozen = self.config.frozen_time
+        return (StreamGuard("tactile", self.robot.pad_layout.shape, frozen), StreamGuard("wrench", (6,), frozen))
+
+    def waited(self) -> float:
+        return self.robot.now() - self._t0
+
+    def execute(self, trajectory) -> None:
+        self.robot.execute(trajectory)
+        self._moving = True
+
+    def load(self, wrench: np.ndarray | None, q: np.ndarray | None) -> float | None:
+        """The wrist's carried load (N, see ``place_skill.robot.carried_load``), None without F/T."""
+        return carried_load(self.robot, wrench, q) if self.robot.has_wrench else None

@@ -1,0 +1,167 @@
+"""Phase 5: release only an object that rests on the table, and leave only when it stayed.
+
+Forces are the wrist's carried load (``place_skill.robot.carried_load``): W while the gripper
+carries an object of weight W (measured before the contact), 0 once the table carries it, -P
+while the gripper presses it down by P.
+
+1. **Unload**: the descent stops only once the table pushes back, so the object is pressed onto it
+   (opening then would let that stored force kick a light object over). G rises slowly until the
+   press is gone (load at least ``-PRESS_MARGIN``; without F/T: the pads back near their
+   free-air reference), at most ``unload_travel``.
+2. **Supported?** The table must carry ``support_fraction`` of W, else ``not_supported``: the grip
+   stays closed. Without F/T the accepted contact (touch that persisted while holding) counts.
+3. **Open** while watching the wrist: if the table stops carrying ``support_fraction`` of W (the
+   gripper takes the load back: the support gave way), or the load drops by more than
+   ``drop_fraction`` of W (the object tips against a finger and pushes it up), the gripper
+   re-closes and the phase fails with ``object_dropped``.
+4. **Stayed?** After opening, for ``STAY_TIME`` s, nothing may push on the open gripper (a wrist
+   force beyond ``LEAN_FORCE`` or a third of W: the object tipping against a finger), else it
+   re-closes and fails with ``object_dropped``; then G retreats by ``retreat_distance``; success
+   only after the retreat is done. A tilted object that tips when let go reaches a finger within
+   that time (the open fingers stand 2-3 cm from it): success is reported only for one that stood.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+
+from motion.descent import retreat_plan
+from place_skill.behaviours.base import PhaseBehaviour
+from place_skill.config import validate_parameter
+from place_skill.errors import FailureCode
+from place_skill.robot import MotionState
+
+PRESS_MARGIN = 0.3  # N of remaining press force at which the unloading stops
+STAY_TIME = 0.6  # s the open gripper must feel nothing after opening
+LEAN_FORCE = 0.3  # N
+MIN_WEIGHT = 0.15  # N: lighter loads are below the wrist's resolution; tactile evidence decides
+ALARM_FRAMES = 3  # frames a release alarm must hold (the object settling as the fingers let go jolts the wrist for ~1)
+
+
+class ReleaseAndRetract(PhaseBehaviour):
+    phase = "release"
+
+    def __init__(self, name: str = "ReleaseAndRetract", unload_travel: float = 0.006, unload_speed: float = 0.002, **kw):
+        super().__init__(name, **kw)
+        self.unload_travel, self.unload_speed = unload_travel, unload_speed
+
+    def _start(self) -> None:
+        self._stage = "unloading"
+        self._tactile_guard, self._wrench_guard = self.guards()
+        self._open_force = None
+        self._open_done_at = None
+        self._alarms = 0
+        self._force = None
+        if (why := validate_parameter("retreat_distance", self.param("retreat_distance"))) is not None:
+            self._error = (FailureCode.BAD_PARAMETER, why)
+            return
+        self.contact = self.get("contact")
+        q = self.robot.joint_positions()
+        if self.contact is None:
+            self._error = (FailureCode.NOT_SUPPORTED, "no table contact on the blackboard: nothing says the table carries the object")
+            return
+        if q is None:
+            self._error = (FailureCode.SENSOR_DROPOUT, "no joint state")
+            return
+        self.weight = self.contact.weight if (self.contact.weight or 0.0) >= MIN_WEIGHT else None
+        speed = min(self.unload_speed, self.config.retreat_speed)
+        self.execute(retreat_plan(self.robot.kinematics, q, self.unload_travel, speed))
+
+    def _read(self):
+        """(q, tactile, force_up) with the streams validated; a Status on failure."""
+        r, now = self.robot, self.robot.now()
+        q = r.joint_positions()
+        if q is None:
+            return self.fail(FailureCode.SENSOR_DROPOUT, "joint states lost during the release")
+        tactile = r.tactile()
+        if (refusal := self._tactile_guard.check(tactile, now)) is not None and self._stage in ("unloading", "checking"):
+            return self.refuse(refusal)
+        wrench = r.wrench() if r.has_wrench else None
+        if r.has_wrench and (refusal := self._wrench_guard.check(wrench, now)) is not None:
+            return self.refuse(refusal)
+        self._force = None if wrench is None else np.asarray(wrench[:3], dtype=float)
+        return q, tactile, self.load(wrench, q)
+
+    def _step(self) -> Status:
+        got = self._read()
+        if isinstance(got, Status):
+            return got
+        q, tactile, f = got
+        if self._stage == "unloading":
+            state, _ = self.robot.motion_state()
+            if self._unloaded(tactile, f) or state is not MotionState.RUNNING:
+                self.robot.stop()
+                self._moving = False
+                self._stage = "checking"
+            else:
+                self.feedback_message = "unloading the table contact"
+                return Status.RUNNING
+        if self._stage == "checking":
+            if (why := self._not_supported(f)) is not None:
+                return self.fail(FailureCode.NOT_SUPPORTED, why)
+            self.robot.open_gripper()
+            self._open_force, self._stage = f, "opening"
+        if self._stage in ("opening", "staying"):
+            why = self._not_staying(f)
+            self._alarms = self._alarms + 1 if why is not None else 0
+            if self._alarms >= ALARM_FRAMES:  # persistent, not the settling jolt of the release
+                if self._stage == "opening":
+                    self.robot.close_gripper()
+                    why += "; gripper re-closed"
+                return self.fail(FailureCode.OBJECT_DROPPED, why)
+        if self._stage == "opening":
+            if not self.robot.gripper_is_open():
+                self.feedback_message = "opening the gripper"
+                return Status.RUNNING
+            self._open_done_at, self._stage = self.robot.now(), "staying"
+        if self._stage == "staying":
+            if self.robot.now() - self._open_done_at < STAY_TIME:
+                self.feedback_message = "checking that the object stays"
+                return Status.RUNNING
+            dist = float(self.param("retreat_distance"))
+            if dist > 0:
+                self.execute(retreat_plan(self.robot.kinematics, q, dist, self.config.retreat_speed))
+            self._stage = "retracting"
+        if self._moving:
+            state, why = self.robot.motion_state()
+            if state is MotionState.RUNNING:
+                self.feedback_message = "retracting"
+                return Status.RUNNING
+            self._moving = False
+            if state is not MotionState.DONE:
+                return self.fail(FailureCode.MOTION_FAILED, f"retreat {state.value}: {why}")
+        self.result().success = True
+        self.feedback_message = "released and retracted"
+        return Status.SUCCESS
+
+    def _unloaded(self, tactile, f) -> bool:
+        if f is not None and self.weight is not None:
+            return f >= -PRESS_MARGIN
+        change = np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1) - np.asarray(self.contact.reference)
+        return bool(np.all(change < 0.5 * float(self.param("contact_threshold"))))
+
+    def _not_staying(self, f) -> str | None:
+        """While and after opening: is the object still resting on the table?"""
+        if f is None or self.weight is None:
+            return None
+        if self._stage == "staying" and self._force is not None:
+            lean = float(np.linalg.norm(self._force))  # tared: the open gripper holding nothing reads 0
+            if lean > max(LEAN_FORCE, self.weight / 3):
+                return f"the object pushes on the open gripper with {lean:.2f} N: it is tipping"
+        if self.weight - f < self.config.support_fraction * self.weight:
+            return f"the wrist took {f:.2f} N of the object's {self.weight:.2f} N back while releasing: its support gave way"
+        if self._open_force - f > self.config.drop_fraction * self.weight:
+            return f"the object pushed the gripper up by {self._open_force - f:.2f} N while releasing: it is tipping"
+        return None
+
+    def _not_supported(self, f) -> str | None:
+        if f is not None and self.weight is not None:
+            carried = self.weight - f  # by the table: 0 in free air, W when resting
+            if carried < self.config.support_fraction * self.weight:
+                return (f"the table carries {carried:.2f} N of the object's {self.weight:.2f} N "
+                        f"(< {100 * self.config.support_fraction:.0f} %): not resting, the gripper stays closed")
+            return None
+        if self.contact.force_change is None:
+            return None  # no F/T: the accepted contact (touch that persisted) is all the evidence there is
+        return f"the object's weight ({self.contact.weight} N) is below what the wrist resolves: support cannot be checked"

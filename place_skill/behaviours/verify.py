@@ -1,0 +1,242 @@
+"""Phase 4: verify at table contact that the placing face lies flat, and lay it flat if it does not.
+
+The descent located the contact point P from the wrist wrench while it pressed
+(``place_skill.contact_point``). Where P lies says nothing about the tilt: the lowest point of a
+tilted face can be anywhere under the gripper (a cylinder tilted 16 deg touched 3 mm from G,
+measured). What tells an edge from a face is how the contact answers a turn about P: a face
+pressed flat pushes back at once (its support moves towards the side that goes down), an edge lets
+the object turn freely until the rest of its face lands. So the phase pivots the object about P
+(``motion.pivot``) at ``pivot_speed``, first bringing G's side down, and watches the reaction's
+centre: when it moves from P by more than ``flat_shift`` towards the side going down, a face
+carries the load. The turn so far is the measured tilt (``result.contact_tilts``; ~0 for a face
+that was flat already) and the face is flat (``residual_tilt`` 0). If ``max_pivot`` passes without
+a landing, the face lies the other way: the pivot turns back and as far the other way. A pivot
+that lifts the object off the table lowers it again slowly and measures anew (at most
+``max_corrections`` times); no landing either way fails with ``tilt_uncorrected``. Without F/T
+there is no contact point: the contact is passed on unverified (``residual_tilt`` None). With
+``verify_contact`` off (and the estimate strategy) the phase succeeds at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+
+from motion.descent import cartesian_line, descent_plan
+from motion.errors import MotionError
+from motion.pivot import pivot_path
+from motion.rotation import rotation_to_axis_angle
+from place_skill.behaviours.base import PhaseBehaviour
+from place_skill.contact_point import MIN_FORCE, contact_point, reaction
+from place_skill.errors import FailureCode, from_exception
+from place_skill.robot import MotionState, gripper_pose
+
+LIFT_OFF = 0.3  # N: a load this close to the free-air one means the object has left the table
+MEASURE_FORCE = 4.0  # N of table force at which the contact point is measured and the pivot runs
+PRESS_SPEED = 0.003  # m/s
+PRESS_TRAVEL = 0.006  # m at most
+LANDED_FRAMES = 2  # consecutive frames the reaction's centre must have moved
+PIVOT_DEPTH = 0.08  # m below G: the contact point's height prior
+RELOWER_TRAVEL = 0.02  # m the object is lowered again when a pivot lifted it off
+GUIDE_RADIUS = 0.005  # m: closer than this to the contact point, G gives no pivot direction
+WIGGLE = 0.003  # m G slides each way along the pad plane before the contact is located
+WIGGLE_SPEED = 0.01  # m/s
+
+
+class VerifyAndCorrect(PhaseBehaviour):
+    phase = "verify"
+
+    def __init__(self, name: str = "VerifyAndCorrect", **kw):
+        super().__init__(name, **kw)
+
+    def _start(self) -> None:
+        self._stage, self._pressing, self._landed, self._lifted, self._wiggled = "measure", False, 0, 0, False
+        self._reactions: list = []
+        self._tactile_guard, self._wrench_guard = self.guards()
+        self.contact = self.get("contact")
+        self._skip = not bool(self.param("verify_contact")) and self.result().strategy != "probe"
+        if not self._skip and self.contact is None:
+            self._error = (FailureCode.INVALID_INPUT, "no table contact on the blackboard to verify")
+
+    # -- helpers ------------------------------------------------------------------------------
+    def _wrench(self, now: float):
+        """(q, wrench) validated; a Status on failure."""
+        q = self.robot.joint_positions()
+        if q is None:
+            return self.fail(FailureCode.SENSOR_DROPOUT, "joint states lost while verifying the contact")
+        if (refusal := self._tactile_guard.check(self.robot.tactile(), now)) is not None:
+            return self.refuse(refusal)
+        wrench = self.robot.wrench()
+        if (refusal := self._wrench_guard.check(wrench, now)) is not None:
+            return self.refuse(refusal)
+        return q, np.asarray(wrench, dtype=float)
+
+    def _reaction(self, q: np.ndarray, wrench: np.ndarray):
+        """The table's reaction in G (force, torque about the wrist origin, that origin in G)."""
+        m = self.robot.kinematics
+        T = m.tcp_pose(q)
+        return reaction(wrench, self.contact.free_wrench, T[:3, :3].T @ (m.wrist_pose(q)[:3, 3] - T[:3, 3]))
+
+    def _locate(self, frames, q: np.ndarray, weight: float = 0.5) -> np.ndarray | None:
+        """The contact point in W from reaction frames in G (height prior PIVOT_DEPTH below G)."""
+        T = gripper_pose(self.robot, q)
+        P_G = contact_point(frames, -PIVOT_DEPTH, T[:3, :3].T @ np.array([0.0, 0.0, 1.0]), weight)
+        return None if P_G is None else T[:3, :3] @ P_G + T[:3, 3]
+
+    def _done(self, residual: float | None) -> Status:
+        r = self.result()
+        r.residual_tilt = residual
+        self.feedback_message = "contact flat" if residual == 0.0 else "contact not verified (no wrist F/T)"
+        return Status.SUCCESS
+
+    # -- stages -------------------------------------------------------------------------------
+    def _step(self) -> Status:
+        if self._skip:
+            self.feedback_message = "verification off"
+            return Status.SUCCESS
+        if not self.robot.has_wrench or self.contact.free_wrench is None:
+            return self._done(None)
+        got = self._wrench(self.robot.now())
+        if isinstance(got, Status):
+            return got
+        q, wrench = got
+        if self._stage == "measure":
+            return self._measure(q, wrench)
+        if self._stage == "wiggle":
+            return self._wiggling(q, wrench)
+        return self._pivoting(q, wrench)
+
+    def _wiggling(self, q: np.ndarray, wrench: np.ndarray) -> Status:
+        self._reactions.append(self._reaction(q, wrench))
+        state, why = self.robot.motion_state()
+        if state is MotionState.RUNNING:
+            self.feedback_message = "sliding the contact to locate it"
+            return Status.RUNNING
+        if state is not MotionState.DONE:
+            return self.fail(FailureCode.MOTION_FAILED, f"contact slide {state.value}: {why}")
+        if self._wiggle[1] is not None:
+            back, self._wiggle[1] = self._wiggle[1], None
+            self.execute(cartesian_line(self.robot.kinematics, q, back, 2 * WIGGLE, WIGGLE_SPEED))
+            return Status.RUNNING
+        self._moving = False
+        self._stage = "measure"
+        return self._measure(q, wrench)
+
+    def _measure(self, q: np.ndarray, wrench: np.ndarray) -> Status:
+        """Press gently to MEASURE_FORCE while collecting the reaction, locate P, start a pivot."""
+        self._reactions.append(self._reaction(q, wrench))
+        dload = self.load(wrench, q) - (self.contact.weight or 0.0)
+        state, _ = self.robot.motion_state()
+        if self._pressing and state is MotionState.DONE and dload > -MEASURE_FORCE / 4:
+            return self.fail(FailureCode.NO_TABLE_CONTACT, "lost the table while measuring the contact")
+        if dload > -MEASURE_FORCE and (not self._pressing or state is MotionState.RUNNING):
+            if not self._pressing:
+                self.execute(descent_plan(self.robot.kinematics, q, PRESS_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
+                self._pressing = True
+            self.feedback_message = "pressing to measure the contact"
+            return Status.RUNNING
+        self.robot.stop()
+        self._moving, self._pressing = False, False
+        if not self._wiggled:  # turn the friction round: a short slide each way pins the contact's height
+            self._wiggled = True
+            T = gripper_pose(self.robot, q)
+            x_h = np.cross(T[:3, 1], [0.0, 0.0, 1.0])
+            x_h = x_h / max(np.linalg.norm(x_h), 1e-9)
+            self._stage = "wiggle"
+            self._wiggle = [cartesian_line(self.robot.kinematics, q, x_h, WIGGLE, WIGGLE_SPEED), -x_h]
+            self.execute(self._wiggle[0])
+            return Status.RUNNING
+        P = self._locate(self._reactions, q)
+        self._press, self._reactions = self._reactions, []
+        if P is None:
+            return self.fail(FailureCode.SENSOR_INVALID, "the table force at contact is too weak to locate the contact")
+        r = self.result()
+        if r.corrections >= self.config.max_corrections:
+            return self.fail(FailureCode.TILT_UNCORRECTED, f"the face did not land flat in {r.corrections} correction(s)")
+        T = gripper_pose(self.robot, q)
+        # pivot in the vertical plane through P and G; with G right above P (within GUIDE_RADIUS)
+        # that plane is undefined: take the pad plane's (the estimate's errors are turns about y_G)
+        v = np.append(T[:2, 3] - P[:2], 0.0)
+        if np.linalg.norm(v) < GUIDE_RADIUS:
+            v = np.cross(T[:3, 1], [0.0, 0.0, 1.0])
+            if np.linalg.norm(v) < 0.3:
+                return self.fail(FailureCode.TILT_UNCORRECTED, "the grasp axis is not horizontal: no in-plane pivot to correct the tilt")
+        v /= np.linalg.norm(v)
+        self._R0, self._P0, self._n = T[:3, :3], P, np.cross([0.0, 0.0, 1.0], v)  # turning about n lowers G's side
+        self._track = list(self._press)
+        r.corrections += 1
+        return self._pivot(q, +1, self.config.max_pivot)
+
+    def _pivot(self, q: np.ndarray, sense: int, angle: float) -> Status:
+        try:
+            traj = pivot_path(self.robot.kinematics, q, self._P0, sense * self._n, angle, self.config.pivot_speed)
+        except (MotionError, ValueError) as exc:
+            return self.fail(from_exception(exc) if isinstance(exc, MotionError) else FailureCode.INTERNAL_ERROR,
+                             f"corrective pivot not possible: {exc}")
+        self._sense = sense
+        self.execute(traj)
+        self._stage = "pivoting"
+        self.feedback_message = "pivoting about the contact"
+        return Status.RUNNING
+
+    def _turned(self, q: np.ndarray) -> float:
+        """rad between G now and G at the contact."""
+        return rotation_to_axis_angle(self._R0.T @ gripper_pose(self.robot, q)[:3, :3])[1]
+
+    def _shift(self, q: np.ndarray, wrench: np.ndarray) -> float | None:
+        """How far (m) the reaction's centre lies from P towards the side the pivot lowers: its
+        torque about P over the vertical force, along the pivot axis. None for a weak force.
+
+        P is refitted from every frame so far but the newest ``LANDED_FRAMES`` + 1 (while an edge
+        carries the load all of them pass through it, and the friction that the pivot changes
+        pins P's height, which the press alone leaves uncertain: a 1 cm height error turns a
+        friction of half the normal force into a 5 mm false shift, measured)."""
+        frame = self._reaction(q, wrench)
+        self._track.append(frame)
+        T = gripper_pose(self.robot, q)
+        R = T[:3, :3]
+        dF, dtau, o = (R @ v for v in frame)  # in W axes, o relative to G
+        if abs(dF[2]) < MIN_FORCE:
+            return None
+        fit = self._locate(self._track[: -(LANDED_FRAMES + 1)], q, 0.05) if len(self._track) > 2 * (LANDED_FRAMES + 1) else None
+        P = (self._P0 if fit is None else fit) - T[:3, 3]  # relative to G, W axes
+        tau_P = dtau - np.cross(P - o, dF)
+        # a vertical push -f z at P + s v gives tau_P = s f (z x v) = s f n; along n (= y_G) the
+        # contact may slide freely: only the component about n counts
+        return self._sense * float(tau_P @ self._n) / -dF[2]
+
+    def _pivoting(self, q: np.ndarray, wrench: np.ndarray) -> Status:
+        dload = self.load(wrench, q) - (self.contact.weight or 0.0)
+        if dload < -self.config.force_limit:
+            return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while pivoting")
+        shift = self._shift(q, wrench)
+        turned = self._turned(q)
+        past_start = self._sense > 0 or turned > 1e-3 and self._passed_start(q)
+        self._landed = self._landed + 1 if (shift is not None and shift > self.config.flat_shift and past_start) else 0
+        landed = self._landed >= LANDED_FRAMES
+        self._lifted = self._lifted + 1 if dload > -LIFT_OFF else 0
+        lifted = self._lifted >= LANDED_FRAMES
+        state, why = self.robot.motion_state()
+        if not (landed or lifted) and state is MotionState.RUNNING:
+            self.feedback_message = f"pivoting ({np.degrees(turned):.1f} deg)"
+            return Status.RUNNING
+        self.robot.stop()
+        self._moving = False
+        if landed:
+            self.result().contact_tilts.append(float(turned))
+            return self._done(0.0)
+        if lifted:  # back to the table, slowly, against the same free-air references
+            self.execute(descent_plan(self.robot.kinematics, q, RELOWER_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
+            self._stage, self._pressing = "measure", True
+            return Status.RUNNING
+        if state is MotionState.DONE and self._sense > 0:  # no face on G's side: the other way
+            return self._pivot(q, -1, turned + self.config.max_pivot)
+        if state is MotionState.DONE:
+            return self.fail(FailureCode.TILT_UNCORRECTED, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg either way without a face landing")
+        return self.fail(FailureCode.MOTION_FAILED, f"pivot {state.value}: {why}")
+
+    def _passed_start(self, q: np.ndarray) -> bool:
+        """On the way back: has G turned past its orientation at the contact (about -n)?"""
+        R = gripper_pose(self.robot, q)[:3, :3] @ self._R0.T
+        axis, angle = rotation_to_axis_angle(R)
+        return bool(angle > 1e-3 and axis @ -self._n > 0)

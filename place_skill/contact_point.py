@@ -1,0 +1,51 @@
+"""Where the table pushes: the contact point from the wrist wrench (pure geometry).
+
+The change of the wrist wrench between free air and contact is the table's reaction, a force F_i
+along a line through the contact point P; with the torque taken about the wrist frame's origin
+o, tau_i = (P - o) x F_i. One frame fixes only that line, and the table's reaction is not
+vertical (an edge being pressed slides: friction of 0.6-0.8 times the normal force, measured), so
+its line crosses the table far from P. Several frames whose forces turn (while pressing, better
+while sliding the contact a little each way: friction reverses) fix P by least squares. Work in
+the gripper frame G: the wrench is measured there, the wrist origin is fixed there, and so is the
+contact point of an object held rigidly while its edge slides. A weak prior (P along
+``prior_direction`` at ``prior_value``) keeps the solution defined when the forces barely turn.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+MIN_FORCE = 0.3  # N: frames with a weaker reaction are not used
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def contact_point(frames: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], prior_value: float,
+                  prior_direction: np.ndarray = np.array([0.0, 0.0, 1.0]), prior_weight: float = 0.5) -> np.ndarray | None:
+    """P from frames (dF, dtau, o) all in one frame: the reaction's force and torque about o.
+    None when no frame has a force of at least MIN_FORCE."""
+    rows, rhs = [], []
+    for dF, dtau, o in frames:
+        dF, dtau, o = (np.asarray(v, dtype=float) for v in (dF, dtau, o))
+        if np.linalg.norm(dF) < MIN_FORCE:
+            continue
+        # tau = (P - o) x F = -[F]x P + [F]x o
+        rows.append(-_skew(dF))
+        rhs.append(dtau - _skew(dF) @ o)
+    if not rows:
+        return None
+    d = np.asarray(prior_direction, dtype=float)
+    A = np.vstack([*rows, prior_weight * d[None, :]])
+    b = np.concatenate([*rhs, [prior_weight * prior_value]])
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
+def reaction(wrench: np.ndarray, free_wrench: np.ndarray, o_G: np.ndarray):
+    """One frame (dF_G, dtau_G, o_G) of the table's reaction from a wrench in G axes (torque about
+    the wrist origin o_G, in G)."""
+    d = np.asarray(wrench, dtype=float) - np.asarray(free_wrench, dtype=float)
+    return d[:3], d[3:], np.asarray(o_G, dtype=float)

@@ -1,0 +1,97 @@
+"""The blackboard ports of PlaceByTouch: which phase reads and writes which key, and the typed
+values behind the keys. All keys live under the subtree's namespace (default ``/place_by_touch``).
+
+Parameters (read): ``estimator``, ``contact_threshold``, ``descent_speed``, ``max_travel``,
+``retreat_distance``, ``verify_contact``, ``probe_on_low_confidence`` (see ``place_skill.config``).
+Outputs (written): ``estimate`` (``estimators.Estimate``), ``observation``
+(``estimators.Observation``), ``correction`` (:class:`Correction`), ``contact`` (:class:`Contact`),
+``result`` (:class:`PlaceResult`), ``error`` (``place_skill.errors.Failure``).
+``read(namespace, key)`` and ``read_result(namespace)`` are the one way to read them from outside.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import py_trees
+
+PARAMETERS = ("estimator", "contact_threshold", "descent_speed", "max_travel", "retreat_distance",
+              "verify_contact", "probe_on_low_confidence")
+OUTPUTS = ("estimate", "observation", "correction", "contact", "result", "error")
+
+# phase -> (keys read, keys written); each behaviour registers exactly these
+PORTS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "estimate": (PARAMETERS, ("estimate", "observation", "correction", "contact", "result", "error")),
+    "align": (("estimate",), ("correction", "result", "error")),
+    "lower": (("contact_threshold", "descent_speed", "max_travel", "estimate"), ("contact", "result", "error")),
+    "verify": (("verify_contact", "contact_threshold", "descent_speed", "max_travel", "estimate", "contact"),
+               ("contact", "correction", "result", "error")),
+    "release": (("retreat_distance", "contact_threshold", "contact"), ("result", "error")),
+    "timeout": ((), ("result", "error")),
+}
+
+
+@dataclass
+class Correction:
+    """An alignment: the corrective rotation R^G_G' (3x3), its angle (rad), the path and its length (s)."""
+
+    R_GG: np.ndarray
+    angle: float
+    path_kind: str
+    duration: float
+    reason: str = "estimate"  # estimate | contact_tilt
+
+
+@dataclass
+class Contact:
+    """A table contact accepted by the contact detector (``place_skill.contact``)."""
+
+    time: float  # s, robot clock
+    q: list[float]
+    tcp_height: float  # m, z_W of G
+    pressure_change: list[float]  # per pad, normalised units
+    force_change: float | None  # N, upward change of the wrist force (None without F/T)
+    tracking_error: float  # m of the descent axis
+    reference: list[float]
+    evidence: str  # which evidence agreed
+    weight: float | None = None  # N the wrist carried just before the contact (the object's weight)
+    free_wrench: list[float] | None = None  # the wrist wrench just before the contact (G axes)
+    point: list[float] | None = None  # where the table pushes (W, m; ``place_skill.contact_point``), None without F/T
+
+
+@dataclass
+class PlaceResult:
+    """The outcome of one run. ``success`` is True only when every check of the release passed."""
+
+    estimator: str
+    success: bool = False
+    strategy: str = "estimate"  # estimate | probe (contact-based, when the estimate was low_confidence)
+    z_p_G: list[float] | None = None
+    confidence: float | None = None
+    estimated_at: float | None = None
+    correction_angle: float | None = None
+    contact_height: float | None = None
+    contact_tilts: list[float] = field(default_factory=list)  # rad turned by each corrective pivot (0: flat)
+    corrections: int = 0
+    residual_tilt: float | None = None  # rad the last contact still indicates (0 when it was flat)
+    touched_table: bool = False
+    failure_code: str | None = None
+    failure_message: str | None = None
+    failed_phase: str | None = None
+    phase_times: dict[str, list[float]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def read(namespace: str, key: str):
+    """The value of ``<namespace>/<key>`` on the global blackboard, or None."""
+    bb = py_trees.blackboard.Blackboard
+    name = f"{namespace.rstrip('/')}/{key}"
+    return bb.get(name) if bb.exists(name) else None
+
+
+def read_result(namespace: str) -> PlaceResult | None:
+    r = read(namespace, "result")
+    return r if isinstance(r, PlaceResult) else None
