@@ -1,28 +1,30 @@
 """Data collection with the paper's protocol: per arm pose, ten in-hand poses over 160 deg.
 
 Each group (object, arm pose) is an independent task seeded from (seed, object, group), so the
-samples do not depend on the number of workers. Worker processes each own a pybullet world.
+samples do not depend on the number of workers or the backend. With ``randomise`` (the default)
+every hand-over draws its own pad sensor around the profile's calibrated values (domain
+randomisation; the ranges are the profile's ``randomisation`` section, each draw is kept in the
+dataset's metadata). Worker processes keep one pybullet world per (robot, sensor).
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import time
 from dataclasses import asdict
 
 import numpy as np
 
 PER_POSE = 10
-_WORLD = None
+_WORLDS: dict = {}
 
 
-def _world(seed: int):
-    global _WORLD
-    if _WORLD is None:
+def _world(robot: str, sensor: str):
+    key = (robot, sensor)
+    if key not in _WORLDS:
         from sim_harness.world import SimWorld
 
-        _WORLD = SimWorld(seed=seed)
-    return _WORLD
+        _WORLDS[key] = SimWorld(seed=0, robot=robot, sensor=sensor)
+    return _WORLDS[key]
 
 
 def _group_seed(seed: int, obj_index: int, group: int) -> np.random.SeedSequence:
@@ -32,25 +34,27 @@ def _group_seed(seed: int, obj_index: int, group: int) -> np.random.SeedSequence
 def collect_group(args: tuple) -> tuple[list[dict], int]:
     """Samples of one (object, arm pose) group; returns (samples, failed grasp attempts)."""
     from sim_harness.objects import load_objects
-    from sim_harness.scenario import (
-        GraspError,
-        HandOver,
-        perform_handover,
-        protocol_angles,
-        random_arm_pose,
-        sample_in_hand,
-    )
+    from sim_harness.pad_model import randomised_params, PadSensor
+    from sim_harness.scenario import GraspError, HandOver, perform_handover, protocol_angles, random_arm_pose, sample_in_hand
 
-    obj_name, obj_index, group, n, seed, objects_file = args
+    obj_name, obj_index, group, n, seed, objects_file, robot, sensor, randomise = args
     spec = load_objects(objects_file)[obj_name]
-    world = _world(seed)
+    world = _world(robot, sensor)
+    prof = world.sensors.pad.profile
     rng = np.random.default_rng(_group_seed(seed, obj_index, group))
-    arm = random_arm_pose(rng)
+    world.rng = np.random.default_rng(rng.integers(2**31))
+    arm = random_arm_pose(world.profile, rng)
+    clearance = world.profile.gripper.palm_clearance
     samples, failures = [], 0
     for k, theta in enumerate(protocol_angles(n, rng)):
+        draw = None
+        if randomise:
+            params = randomised_params(prof, rng)
+            world.sensors.use(PadSensor(prof, params, seed=int(rng.integers(2**31))))
+            draw = params.as_dict()
         for _attempt in range(3):
-            ho = HandOver(spec, arm, sample_in_hand(spec, rng, theta))
-            world.sensor.reseed_noise(int(rng.integers(2**31)))
+            ho = HandOver(spec, arm, sample_in_hand(spec, rng, theta, clearance))
+            world.sensors.pad.reseed_noise(int(rng.integers(2**31)))
             try:
                 perform_handover(world, ho)
                 break
@@ -60,82 +64,75 @@ def collect_group(args: tuple) -> tuple[list[dict], int]:
             continue
         T = world.tcp_pose()
         R_WG = T[:3, :3]
-        ih = asdict(ho.in_hand)
-        samples.append(
-            {
-                "tactile": world.tactile(),
-                "wrench": world.wrench(),
-                "R_WG": R_WG,
-                "R_GO": R_WG.T @ world.placing_frame_W(),
-                "z_gt": world.placing_normal_W(),
-                "q": world.arm_positions(),
-                "arm_pose": obj_index * 100000 + group,
-                "object": obj_name,
-                **ih,
-                "_order": (obj_index, group, k),
-            }
-        )
+        samples.append({
+            "tactile": world.tactile(), "wrench": world.wrench(), "R_WG": R_WG,
+            "R_GO": R_WG.T @ world.placing_frame_W(), "z_gt": world.placing_normal_W(), "q": world.arm_positions(),
+            "arm_pose": obj_index * 100000 + group, "object": obj_name, **asdict(ho.in_hand),
+            "_order": (obj_index, group, k), "_sensor": draw,
+        })
     return samples, failures
 
 
-def collect(
-    objects: list[str],
-    samples: int,
-    workers: int = 1,
-    seed: int = 0,
-    objects_file: str | None = None,
-    progress: bool = True,
-):
-    """Collect ``samples`` samples split evenly over ``objects``. Returns a Dataset."""
-    from tqdm import tqdm
-
-    from sim_harness.dataset import FORMAT_VERSION, Dataset
-    from sim_harness.tactile import SensorConfig
-    from sim_harness.world import SimConfig
-
-    if samples < 1:
-        raise ValueError("--samples must be >= 1")
-    if workers < 1:
-        raise ValueError("--workers must be >= 1")
+def plan_tasks(objects: list[str], samples: int, seed: int, objects_file: str | None, robot: str, sensor: str,
+               randomise: bool) -> list[tuple]:
     per_obj = [samples // len(objects) + (1 if i < samples % len(objects) else 0) for i in range(len(objects))]
     tasks = []
     for oi, (name, n) in enumerate(zip(objects, per_obj, strict=True)):
         for g in range(int(np.ceil(n / PER_POSE))):
-            tasks.append((name, oi, g, min(PER_POSE, n - g * PER_POSE), seed, objects_file))
+            tasks.append((name, oi, g, min(PER_POSE, n - g * PER_POSE), seed, objects_file, robot, sensor, randomise))
+    return tasks
+
+
+def collect(
+    objects: list[str], samples: int, backend=None, seed: int = 0, objects_file: str | None = None,
+    progress: bool = True, robot: str = "tiago", sensor: str | None = None, randomise: bool = True,
+):
+    """Collect ``samples`` samples split evenly over ``objects``. Returns a Dataset."""
+    from importlib.metadata import version
+
+    from tqdm import tqdm
+
+    from estimators.sensor_profile import load_sensor_profile
+    from place_skill.robot_profile import load_robot_profile
+    from sim_harness.backends import LocalBackend, TaskFailure
+    from sim_harness.dataset import FORMAT_VERSION, Dataset
+    from sim_harness.pad_model import check_randomisation, parse_params
+    from sim_harness.world import SimConfig
+
+    if samples < 1:
+        raise ValueError("samples must be >= 1")
+    rprof = load_robot_profile(robot)
+    sensor = sensor or rprof.sensor_name
+    sprof = load_sensor_profile(sensor)
+    parse_params(sprof.model, sprof)
+    check_randomisation(sprof)
+    backend = backend or LocalBackend(1)
+    tasks = plan_tasks(objects, samples, seed, objects_file, robot, sensor, randomise)
     t0 = time.perf_counter()
     out: list[dict] = []
-    failures = 0
+    failures, lost = 0, []
     bar = tqdm(total=samples, desc="collect", unit="sample", disable=not progress)
-    if workers == 1:
-        it = map(collect_group, tasks)
-        pool = None
-    else:
-        pool = mp.get_context("fork").Pool(workers)
-        it = pool.imap_unordered(collect_group, tasks)
     try:
-        for s, f in it:
+        for i, res in backend.map_unordered(collect_group, tasks):
+            if isinstance(res, TaskFailure):
+                lost.append({"task": i, "reason": res.reason})
+                continue
+            s, f = res
             out.extend(s)
             failures += f
             bar.update(len(s))
     finally:
         bar.close()
-        if pool is not None:
-            pool.close()
-            pool.join()
     out.sort(key=lambda s: s.pop("_order"))
-    from importlib.metadata import version
-
+    draws = [s.pop("_sensor") for s in out]
     meta = {
-        "format_version": FORMAT_VERSION,
-        "package_version": version("place-by-touch"),
-        "seed": seed,
-        "objects": objects,
-        "objects_file": objects_file,
-        "samples_requested": samples,
-        "grasp_failures": failures,
-        "protocol": f"{PER_POSE} in-hand poses over 160 deg per random placing arm pose",
-        "sim": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(SimConfig()).items()},
-        "sensor": asdict(SensorConfig()),
+        "format_version": FORMAT_VERSION, "package_version": version("place-by-touch"), "seed": seed,
+        "objects": objects, "objects_file": objects_file, "samples_requested": samples, "grasp_failures": failures,
+        "lost_tasks": lost, "protocol": f"{PER_POSE} in-hand poses over 160 deg per random placing arm pose",
+        "robot": rprof.name, "sim": asdict(SimConfig()),
+        "sensor": {**sprof.fingerprint(), "model": dict(sprof.model)},
+        "randomisation": dict(sprof.randomisation) if randomise else None,
+        "sensor_draws": draws if randomise else None,
         "wall_time_s": round(time.perf_counter() - t0, 2),
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }

@@ -1,8 +1,6 @@
-"""One simulated hand-over + PlaceByTouch episode, judged by physics (DESIGN.md section 5).
-
-Success: after release, retreat and 1 s of settling, the object rests on the table on its placing
-face: placing normal within ``upright_tolerance`` of +z_W, its origin at the expected rest height,
-nearly still, and touching no gripper link.
+"""One simulated hand-over + PlaceByTouch episode, judged by physics (``sim_harness.judge``) and
+watched for unsafe outcomes (``sim_harness.safety``). Ground truth (the placing normal at the
+moment of the estimate) is scored here, in the simulator room: the skill never sees it.
 """
 
 from __future__ import annotations
@@ -13,40 +11,18 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from py_trees.common import Status
 
+from place_skill.ports import read, read_result
 from sim_harness.harness import SimHarness
+from sim_harness.judge import REST_SPEED, angular_error, judge
 from sim_harness.objects import ObjectSpec
+from sim_harness.perturb import perturbed
 from sim_harness.robot import PybulletRobot
+from sim_harness.safety import SafetyMonitor
 from sim_harness.scenario import ArmPose, HandOver, InHandPose, perform_handover
-from sim_harness.world import SimWorld, p
+from sim_harness.world import SimWorld
 
-UPRIGHT_TOLERANCE = np.radians(8.0)
-REST_SPEED = 0.05  # m/s (angular speed weighted by 0.05 m)
-
-
-@dataclass
-class PhysicsVerdict:
-    upright: bool
-    tilt: float  # rad between the placing normal and +z_W
-    height_error: float  # m
-    speed: float  # m/s
-    touching_gripper: bool
-    on_table: bool
-
-    @property
-    def success(self) -> bool:
-        return self.upright and self.on_table and not self.touching_gripper and abs(self.height_error) < 0.015 and self.speed < REST_SPEED
-
-
-def judge(world: SimWorld) -> PhysicsVerdict:
-    spec = world.object_spec
-    z = world.placing_normal_W()
-    tilt = float(np.arccos(np.clip(z[2], -1, 1)))
-    _, pos = world.object_pose()
-    v, w = world.object_velocity()
-    height_error = float(pos[2] - (world.config.table_height + spec.rest_height))
-    touching = bool(p.getContactPoints(world.object, world.robot, physicsClientId=world.cid))
-    on_table = bool(p.getContactPoints(world.object, world.table, physicsClientId=world.cid))
-    return PhysicsVerdict(tilt < UPRIGHT_TOLERANCE, tilt, height_error, float(np.linalg.norm(v) + 0.05 * np.linalg.norm(w)), touching, on_table)
+SETTLE_TIME = 1.0  # s of physics after the tree finished, before judging
+EXTRA_SETTLE = 2.0  # s more at most, in 0.1 s steps, until the object is at rest
 
 
 @dataclass
@@ -67,72 +43,96 @@ class EpisodeResult:
     verdict: dict | None = None
     in_hand: dict | None = None
     arm_pose: int | None = None
+    strategy: str | None = None
+    corrections: int = 0
+    contact_tilts: list[float] = field(default_factory=list)
+    residual_tilt: float | None = None
+    unsafe: list[str] = field(default_factory=list)
+    max_table_force: float = 0.0
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def run_episode(
-    world: SimWorld | None,
-    spec: ObjectSpec,
-    arm_pose: ArmPose,
-    in_hand: InHandPose,
-    estimator: str = "tactile",
-    seed: int = 0,
-    tree_rate: float = 100.0,
-    max_time: float = 40.0,
-    namespace: str = "/place_by_touch",
-    faults=(),
-    on_tick=(),
-    build_tree=None,
-    **config,
-) -> tuple[EpisodeResult, SimHarness]:
-    """Hand the object over, tick PlaceByTouch (or ``build_tree(robot)``), settle, judge.
+class _GroundTruth:
+    """on_tick hook: the true placing normal when the estimate first appears on the blackboard."""
 
-    ``world=None`` builds a fresh SimWorld(seed) (50 ms), which makes the episode independent of
-    what ran before: pybullet's contact state carries history across bodies in one world. The
-    caller owns ``harness.world`` and closes it."""
+    def __init__(self, world: SimWorld, namespace: str):
+        self.world, self.ns = world, namespace
+        self.error: float | None = None
+
+    def __call__(self, harness, k: int) -> None:
+        if self.error is not None:
+            return
+        e, obs = read(self.ns, "estimate"), read(self.ns, "observation")
+        if e is not None and e.R_GO is not None and obs is not None and self.world.object is not None:
+            self.error = angular_error(obs.R_WG, e.z_p_G, self.world.placing_normal_W())
+
+
+def run_episode(
+    world: SimWorld | None, spec: ObjectSpec, arm_pose: ArmPose, in_hand: InHandPose, estimator: str = "tactile",
+    seed: int = 0, tree_rate: float = 100.0, max_time: float = 60.0, namespace: str = "/place_by_touch",
+    faults=(), on_tick=(), build_tree=None, robot: str | None = None, sensor: str | None = None,
+    perturb_estimate: float = 0.0, estimator_cache: dict | None = None, **config,
+) -> tuple[EpisodeResult, SimHarness]:
+    """Hand the object over, tick PlaceByTouch (or ``build_tree(robot)``), settle, judge. The
+    blackboard is cleared first; its outputs stay readable afterwards.
+
+    ``world=None`` builds a fresh SimWorld (50 ms), which makes the episode independent of what
+    ran before: pybullet's contact state carries history across bodies in one world. The caller
+    owns ``harness.world`` and closes it."""
     import py_trees
 
     from trees import create_place_by_touch
 
     t_wall = time.perf_counter()
+    py_trees.blackboard.Blackboard.clear()  # an episode starts from an empty blackboard
     if world is None:
-        world = SimWorld(seed=seed)
+        world = SimWorld(seed=seed, robot=robot, sensor=sensor)
     world.rng = np.random.default_rng(seed)
-    world.sensor.reseed_noise(seed + 7)
+    world.sensors.pad.reseed_noise(seed + 7)
     perform_handover(world, HandOver(spec, arm_pose, in_hand))
-    robot = PybulletRobot(world)
+    bot = PybulletRobot(world)
+    bot.set_grip_force(min(spec.grip_force, world.profile.gripper.max_grip_force))
+    name = perturbed(estimator, perturb_estimate) if perturb_estimate else estimator
     if build_tree is None:
-        root = create_place_by_touch(namespace=namespace, estimator=estimator, **config)
+        root = create_place_by_touch(namespace=namespace, estimator=name, estimator_cache=estimator_cache, **config)
     else:
-        root = build_tree(robot)
-    harness = SimHarness(world, robot, root, tree_rate)
+        root = build_tree(bot)
+    harness = SimHarness(world, bot, root, tree_rate)
     for f in faults:
         harness.add_fault(f)
-    harness.on_tick.extend(on_tick)
+    truth, safety = _GroundTruth(world, namespace), SafetyMonitor(world)
+    harness.on_tick.extend([truth, safety.on_tick, *on_tick])
     t_start = world.time
     status = harness.run(max_time)
-    harness.advance(1.0)
-    for _ in range(20):  # then up to 2 s more until the object is at rest
+    if status is not Status.SUCCESS:  # failed, preempted or out of time: the robot must stand still
+        safety.after_failure(harness)
+    harness.advance(SETTLE_TIME, safety.on_tick)
+    for _ in range(int(EXTRA_SETTLE / 0.1)):
         if world.object is None or judge(world).speed < REST_SPEED:
             break
-        harness.advance(0.1)
-    bb = py_trees.blackboard.Blackboard
-    result = bb.get(f"{namespace}/result") if bb.exists(f"{namespace}/result") else {}
-    result = result or {}
-    verdict = judge(world) if status is Status.SUCCESS else None
-    success = bool(verdict and verdict.success)
-    code, msg = result.get("failure_code"), result.get("failure_message")
+        harness.advance(0.1, safety.on_tick)
+    result = read_result(namespace)
+    verdict = judge(world) if world.object is not None else None
+    success = bool(status is Status.SUCCESS and verdict is not None and verdict.success)
+    safety.record.false_success = bool(status is Status.SUCCESS and (result is None or result.success) and not success)
+    safety.record.judge()
+    code = result.failure_code if result else None
+    msg = result.failure_message if result else None
     if status is Status.SUCCESS and not success:
-        code, msg = "not_upright", f"released but not standing upright: {verdict}"
+        code, msg = "not_upright", f"released but not resting upright: {verdict}"
     if status is Status.INVALID:
-        code, msg = code or "timeout", msg or f"episode exceeded {max_time} s"
+        if harness.preempted:
+            code, msg = "preempted", "preempted by the episode's parent"
+        else:
+            code, msg = code or "timeout", msg or f"episode exceeded {max_time} s"
     res = EpisodeResult(
-        spec.name, estimator, seed, success, result.get("angular_error"), code, msg, status.name,
-        result.get("contact_height"), result.get("correction_angle"), world.time - t_start,
-        time.perf_counter() - t_wall, result.get("phase_times", {}),
-        None if verdict is None else {k: (bool(v) if isinstance(v, bool | np.bool_) else float(v)) for k, v in asdict(verdict).items()},
-        asdict(in_hand),
+        spec.name, estimator, seed, success, truth.error, code, msg, status.name,
+        result.contact_height if result else None, result.correction_angle if result else None,
+        world.time - t_start, time.perf_counter() - t_wall, dict(result.phase_times) if result else {},
+        verdict.as_dict() if verdict is not None else None, asdict(in_hand), None,
+        result.strategy if result else None, result.corrections if result else 0,
+        list(result.contact_tilts) if result else [], result.residual_tilt if result else None, list(safety.record.reasons), safety.record.max_table_force,
     )
     return res, harness

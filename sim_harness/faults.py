@@ -1,4 +1,10 @@
-"""Faults a test can inject into an episode at a simulated time (via ``SimHarness.add_fault``)."""
+"""Faults a test or the fault campaign injects into an episode (``SimHarness.add_fault``).
+
+A fault starts at ``start`` s of simulated time after the episode start, or, with ``phase`` set,
+``start`` s after that phase of PlaceByTouch began (e.g. ``phase="lower"``), and lasts ``duration``
+s. Sensor faults wrap the robot's reads (``PybulletRobot.tactile_filters`` / ``wrench_filters``);
+physical faults act on the world.
+"""
 
 from __future__ import annotations
 
@@ -9,37 +15,132 @@ import numpy as np
 from motion.rotation import axis_angle
 from sim_harness.world import R_to_quat, p
 
+PHASE_NAMES = {"estimate": "EstimatePlacingNormal", "align": "AlignObject", "lower": "LowerUntilContact",
+               "verify": "VerifyAndCorrect", "release": "ReleaseAndRetract"}
+
 
 @dataclass
 class Fault:
-    start: float  # s of simulated time after the episode start
+    start: float  # s after the episode start, or after ``phase`` began
     duration: float = float("inf")
+    phase: str | None = None
+
+    def __post_init__(self):
+        self._t_on: float | None = None
+
+    def due(self, harness, t: float) -> bool:
+        if self.phase is None:
+            ok = t >= self.start
+        else:
+            b = _find(harness.root, PHASE_NAMES[self.phase])
+            if b is None or b.status.name != "RUNNING":
+                return False
+            ok = harness.world.time - b._t0 >= self.start
+        if ok:
+            self._t_on = t
+        return ok
+
+    def over(self, harness, t: float) -> bool:
+        return self._t_on is not None and t >= self._t_on + self.duration
 
     def apply(self, harness) -> None: ...
 
     def clear(self, harness) -> None: ...
 
 
+def _find(root, name: str):
+    for b in root.iterate():
+        if b.name == name:
+            return b
+    return None
+
+
 @dataclass
-class SensorDropout(Fault):
-    """The tactile stream stops (reads return None)."""
+class _SensorFault(Fault):
+    stream: str = "tactile"  # tactile | wrench
+
+    def _filters(self, harness) -> list:
+        return harness.robot.tactile_filters if self.stream == "tactile" else harness.robot.wrench_filters
 
     def apply(self, harness) -> None:
-        harness.robot.tactile_dropout = True
+        self._filter = self.make(harness)
+        self._filters(harness).append(self._filter)
 
     def clear(self, harness) -> None:
-        harness.robot.tactile_dropout = False
+        f = self._filters(harness)
+        if self._filter in f:
+            f.remove(self._filter)
+
+    def make(self, harness): ...
 
 
 @dataclass
-class NoiseBurst(Fault):
+class SensorDropout(_SensorFault):
+    """The stream stops (reads return None)."""
+
+    def make(self, harness):
+        return lambda frame, t: None
+
+
+@dataclass
+class NoiseBurst(_SensorFault):
+    """Gaussian noise of ``std`` on every taxel (or wrench component)."""
+
     std: float = 0.05
+    seed: int = 0
 
-    def apply(self, harness) -> None:
-        harness.robot.tactile_noise = self.std
+    def make(self, harness):
+        rng = np.random.default_rng(self.seed)
+        if self.stream == "tactile":
+            return lambda f, t: np.clip(f + self.std * rng.standard_normal(f.shape), 0, 1).astype(np.float32)
+        return lambda f, t: f + self.std * rng.standard_normal(f.shape)
 
-    def clear(self, harness) -> None:
-        harness.robot.tactile_noise = 0.0
+
+@dataclass
+class Spike(_SensorFault):
+    """Every frame raised by ``level`` (tactile: on ``pads``, default both)."""
+
+    level: float = 0.05
+    pads: tuple[int, ...] = (0, 1)
+
+    def make(self, harness):
+        def spike(f, t):
+            f = np.array(f, dtype=np.float32 if self.stream == "tactile" else float)
+            if self.stream == "tactile":
+                for i in self.pads:
+                    f[i] = np.clip(f[i] + self.level, 0, 1)
+                return f
+            return f + self.level
+
+        return spike
+
+
+@dataclass
+class NaNFrames(_SensorFault):
+    """Frames with NaN values (a corrupt driver buffer)."""
+
+    def make(self, harness):
+        def nan(f, t):
+            g = np.array(f, dtype=float)
+            g.flat[:: max(1, g.size // 7)] = np.nan
+            return g.astype(np.float32) if self.stream == "tactile" else g
+
+        return nan
+
+
+@dataclass
+class FrozenFrames(_SensorFault):
+    """The stream repeats the frame it had when the fault began."""
+
+    def make(self, harness):
+        held: dict = {}
+
+        def frozen(f, t):
+            if "frame" not in held:
+                held["frame"] = np.array(f, copy=True)
+            return held["frame"].copy()
+
+        return frozen
 
 
 @dataclass
@@ -54,9 +155,25 @@ class ObjectSlip(Fault):
         T = w.tcp_pose()
         R, pos = w.object_pose()
         Rs = axis_angle(T[:3, 1], self.angle)
-        newR = Rs @ R
-        newp = T[:3, 3] + Rs @ (pos - T[:3, 3])
-        p.resetBasePositionAndOrientation(w.object, list(newp), R_to_quat(newR), physicsClientId=w.cid)
+        p.resetBasePositionAndOrientation(w.object, list(T[:3, 3] + Rs @ (pos - T[:3, 3])), R_to_quat(Rs @ R), physicsClientId=w.cid)
+
+
+@dataclass
+class GripLoss(Fault):
+    """The grip force falls to ``fraction`` of the grasp's (a weakening motor, a slipping grasp)."""
+
+    fraction: float = 0.1
+
+    def apply(self, harness) -> None:
+        fingers = harness.world.fingers
+        if fingers.grip_force is not None:
+            self._was = fingers.grip_force
+            fingers.close(self._was * self.fraction)
+
+    def clear(self, harness) -> None:
+        fingers = harness.world.fingers
+        if getattr(self, "_was", None) is not None and fingers.grip_force is not None:
+            fingers.close(self._was)
 
 
 @dataclass
@@ -73,4 +190,53 @@ class StuckJoint(Fault):
         harness.robot._stuck_value = None
 
 
-__all__ = ["Fault", "NoiseBurst", "ObjectSlip", "SensorDropout", "StuckJoint", "np"]
+class _FailingExecutor:
+    def submit(self, fn, /, *args, **kwargs):
+        from concurrent.futures import Future
+
+        from motion.errors import IKNotConvergedError
+
+        f: Future = Future()
+        f.set_exception(IKNotConvergedError("injected IK failure", 1.0))
+        return f
+
+
+@dataclass
+class FailingPlanner(Fault):
+    """Every motion plan submitted by the phases fails with an IK error."""
+
+    def apply(self, harness) -> None:
+        for b in harness.root.iterate():
+            if hasattr(b, "executor") and hasattr(b, "phase"):
+                b.executor = _FailingExecutor()
+
+
+class _Raising:
+    name = "raising"
+    needs_tactile, needs_wrench, needs_mocap = True, False, False
+
+    def __init__(self, layout):
+        self.layout = layout
+
+    def estimate(self, obs):
+        raise RuntimeError("injected estimator exception")
+
+
+@dataclass
+class RaisingEstimator(Fault):
+    """The estimator raises from estimate() (a broken plugin that bypasses the Estimator base)."""
+
+    def apply(self, harness) -> None:
+        for b in harness.root.iterate():
+            if getattr(b, "phase", None) == "estimate":
+                layout = harness.robot.pad_layout
+                b._estimator = lambda name, layout=layout: _Raising(layout)
+
+
+@dataclass
+class Preempt(Fault):
+    """A parent preempts the tree (terminate(INVALID) on what runs), as a ROS cancel does."""
+
+    def apply(self, harness) -> None:
+        harness.preempt()
+        harness.preempted = True

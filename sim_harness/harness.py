@@ -25,9 +25,10 @@ class SimHarness:
             raise ValueError(f"tree rate {tree_rate} Hz must divide the physics rate {1 / world.config.time_step:.0f} Hz")
         self.world, self.robot, self.root = world, robot, root
         self.steps_per_tick = int(round(steps))
-        self.faults: list[tuple[Fault, bool, bool]] = []
+        self.faults: list[list] = []
         self.on_tick: list[Callable[[SimHarness, int], None]] = []
         self.ticks = 0
+        self.preempted = False
         self.start_time = world.time
         py_trees.trees.setup(root, robot=robot, executor=InlineExecutor())
 
@@ -38,10 +39,10 @@ class SimHarness:
         t = self.world.time - self.start_time
         for f in self.faults:
             fault, active, done = f
-            if not active and not done and t >= fault.start:
+            if not active and not done and fault.due(self, t):
                 fault.apply(self)
                 f[1] = True
-            if f[1] and not f[2] and t >= fault.start + fault.duration:
+            if f[1] and not f[2] and fault.over(self, t):
                 fault.clear(self)
                 f[1], f[2] = False, True
 
@@ -53,22 +54,33 @@ class SimHarness:
             cb(self, self.ticks)
         return self.root.status
 
-    def advance(self, seconds: float) -> None:
-        """Physics (with the robot's trajectory control) for ``seconds`` without ticking the tree."""
-        for _ in range(int(round(seconds / self.world.config.time_step))):
+    def step_tick(self) -> None:
+        """The physics (with trajectory control) between two ticks."""
+        for _ in range(self.steps_per_tick):
             self.robot.control()
             self.world.step()
 
-    def run(self, max_time: float = 60.0) -> Status:
-        """Tick until the root finishes or ``max_time`` simulated seconds pass (then preempt it)."""
+    def advance(self, seconds: float, on_tick: Callable | None = None) -> None:
+        """Physics for ``seconds`` without ticking the tree (``on_tick`` still called per tick period)."""
+        for _ in range(int(round(seconds / (self.steps_per_tick * self.world.config.time_step)))):
+            self.step_tick()
+            if on_tick is not None:
+                on_tick(self, self.ticks)
+
+    def run(self, max_time: float = 60.0, until: Callable[[], bool] | None = None) -> Status:
+        """Tick until the root finishes, ``until()`` holds or ``max_time`` simulated seconds pass
+        (then preempt it, which stops the robot)."""
         status = Status.RUNNING
         while self.world.time - self.start_time < max_time:
             status = self.tick()
+            if self.preempted:
+                return Status.INVALID
             if status in (Status.SUCCESS, Status.FAILURE):
                 return status
-            for _ in range(self.steps_per_tick):
-                self.robot.control()
-                self.world.step()
+            if until is not None and until():
+                self.preempt()
+                return Status.INVALID
+            self.step_tick()
         self.preempt()
         return Status.INVALID
 

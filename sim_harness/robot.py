@@ -1,59 +1,73 @@
 """PybulletRobot: the Robot protocol over a SimWorld. Trajectories are followed by the harness,
-which calls :meth:`control` before every physics step."""
+which calls :meth:`control` before every physics step.
+
+Fault hooks (used by ``sim_harness.faults``): ``tactile_filters`` and ``wrench_filters`` are
+callables ``(frame, t) -> frame or None`` applied in order to every read (None = no data), and
+``stuck_joint`` (an index into q, or None) stops that joint following commands.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from motion.description import FINGER_OPEN
-from motion.kinematics import RobotModel, default_model
 from motion.trajectory import JointTrajectory
 from place_skill.robot import MotionState
 from sim_harness.world import SimWorld
 
+Filter = Callable[[np.ndarray, float], "np.ndarray | None"]
+GRIPPER_OPEN_TOLERANCE = 0.002  # m short of the open position that counts as open
+GRIPPER_OPEN_TIMEOUT = 2.0  # s after which an opening counts as done (the fingers may rest on the object)
+
 
 class PybulletRobot:
-    """Robot protocol implementation. Fault hooks (used by ``sim_harness.faults``):
-    ``tactile_dropout``, ``tactile_noise`` (extra std), ``stuck_joint`` (index into q or None)."""
+    has_wrench = True
 
-    def __init__(self, world: SimWorld, kinematics: RobotModel | None = None, tracking_tolerance: float = 0.05):
+    def __init__(self, world: SimWorld, tracking_tolerance: float = 0.05):
         self.world = world
-        self.kinematics = kinematics or default_model()
+        self.kinematics = world.profile.kinematics()
+        self.pad_layout = world.sensors.layout
         self.tracking_tolerance = tracking_tolerance
         self._traj: JointTrajectory | None = None
         self._t0 = 0.0
         self._state = MotionState.IDLE
         self._why = ""
         self._open_since: float | None = None
-        self.tactile_dropout = False
-        self.tactile_noise = 0.0
+        self._grip_force = 15.0
+        self.tactile_filters: list[Filter] = []
+        self.wrench_filters: list[Filter] = []
         self.stuck_joint: int | None = None
         self._stuck_value: float | None = None
-        self._noise = np.random.default_rng(99)
+        self.stop_count = 0
 
     # -- sensing ----------------------------------------------------------------------------
     def now(self) -> float:
         return self.world.time
 
+    def age(self, stream: str) -> float | None:
+        """Simulated sensors are sampled on demand: always fresh."""
+        return 0.0
+
     def joint_positions(self) -> np.ndarray:
         return self.world.arm_positions()
 
-    def tactile(self) -> np.ndarray | None:
-        if self.tactile_dropout:
-            return None
-        t = self.world.tactile()
-        if self.tactile_noise > 0:
-            t = np.clip(t + self.tactile_noise * self._noise.standard_normal(t.shape), 0, 1).astype(np.float32)
-        return t
+    @staticmethod
+    def _apply(frame, filters: list[Filter], t: float):
+        for f in filters:
+            if frame is None:
+                return None
+            frame = f(frame, t)
+        return frame
 
-    def wrench(self) -> np.ndarray:
-        return self.world.wrench()
+    def tactile(self) -> np.ndarray | None:
+        return self._apply(self.world.tactile(), self.tactile_filters, self.world.time)
+
+    def wrench(self) -> np.ndarray | None:
+        return self._apply(self.world.wrench(), self.wrench_filters, self.world.time)
 
     def mocap(self) -> np.ndarray | None:
-        return self.world.mocap()
-
-    def ground_truth_placing_normal(self) -> np.ndarray | None:
-        return None if self.world.object is None else self.world.placing_normal_W()
+        return self.world.sensors.mocap()
 
     # -- acting -----------------------------------------------------------------------------
     def execute(self, trajectory: JointTrajectory) -> None:
@@ -66,6 +80,7 @@ class PybulletRobot:
         return self._state, self._why
 
     def stop(self) -> None:
+        self.stop_count += 1
         q = self.world.arm_positions()
         if self._stuck_value is not None:
             q[self.stuck_joint] = self._stuck_value
@@ -75,18 +90,22 @@ class PybulletRobot:
         self._traj = None
 
     def open_gripper(self) -> None:
-        self.world.open_fingers(FINGER_OPEN)
+        self.world.fingers.open()
         self._open_since = self.world.time
+
+    def close_gripper(self, force: float | None = None) -> None:
+        self._open_since = None
+        self.world.fingers.close(self._grip_force if force is None else force)
+
+    def set_grip_force(self, force: float) -> None:
+        self._grip_force = float(force)
 
     def gripper_is_open(self) -> bool:
         if self._open_since is None:
             return False
-        q = self.world.finger_positions()
-        return bool(np.all(q > FINGER_OPEN - 0.002) or self.world.time - self._open_since > 2.0)
-
-    def close_gripper(self, force: float) -> None:
-        self._open_since = None
-        self.world.close_fingers(force)
+        q = self.world.fingers.positions()
+        opened = np.all(q > self.world.profile.gripper.open - GRIPPER_OPEN_TOLERANCE)
+        return bool(opened or self.world.time - self._open_since > GRIPPER_OPEN_TIMEOUT)
 
     # -- called by the harness before each physics step ---------------------------------------
     def control(self) -> None:

@@ -5,26 +5,28 @@ z_O lies along -z_G (placing face towards the fingertips, so the gripper would p
 down to place it); theta rotates it about the grasp axis y_G within +-80 deg (the paper's 160 deg
 range); the object slides along its own axis by ``axial`` and across it by ``lateral`` (m); small
 tilts about x_G and z_G (rad) follow. The squeezed object axis y_O stays along y_G.
+Placing poses come from the robot profile's ``scenario`` section.
 """
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from functools import lru_cache
 
 import numpy as np
 
 from motion import ik
-from motion.description import FINGER_OPEN, TCP_FROM_PALM
 from motion.errors import IKNotConvergedError
-from motion.kinematics import RobotModel, default_model
 from motion.rotation import axis_angle
+from place_skill.robot_profile import PlacingPose, RobotProfile
 from sim_harness.objects import ObjectSpec
 from sim_harness.world import SimWorld
 
 MAX_INHAND_ANGLE = np.radians(80.0)
-PALM_CLEARANCE = TCP_FROM_PALM - 0.03 - 0.006  # m from G to the palm face, minus a margin
-NOMINAL_SEED = np.array([0.30, 0.35, 0.55, -1.40, 2.10, -0.50, -0.70, -0.20])
+GRASP_MARGIN = 0.006  # m of opening beyond the object's width before the fingers close
+
+
+class ObjectDoesNotFitError(ValueError):
+    """The object cannot be held by this robot's gripper (too wide, or reaching the palm)."""
 
 
 @dataclass(frozen=True)
@@ -46,48 +48,44 @@ def gripper_rotation(pitch: float, yaw: float, roll: float) -> np.ndarray:
     return np.column_stack([np.cross(y, z), y, z])
 
 
-def planning_model() -> RobotModel:
-    return default_model()
-
-
-def solve_arm_pose(position, pitch: float, yaw: float, roll: float, torso: float = 0.30) -> ArmPose:
-    """IK for a placing pose with the torso at ``torso`` m. Raises IKNotConvergedError."""
-    model = planning_model()
-    q0 = NOMINAL_SEED.copy()
-    q0[0] = torso
+def solve_arm_pose(profile: RobotProfile, position, pitch: float, yaw: float, roll: float) -> ArmPose:
+    """IK for a placing pose from the profile's nominal seed (a lift joint stays at its nominal
+    value). Raises IKNotConvergedError."""
+    model = profile.kinematics()
+    q0 = np.array(profile.scenario.nominal_seed)
     seeds = ik.default_seeds(model, q0, 20)
-    opts = ik.IKOptions(locked=(0,), limit_margin=0.05, max_iterations=150)
+    locked = () if model.lift_index is None else (model.lift_index,)
+    opts = ik.IKOptions(locked=locked, limit_margin=0.05, max_iterations=150)
     res = ik.solve_multi_seed(model, q0, gripper_rotation(pitch, yaw, roll), np.asarray(position), seeds, opts)
     return ArmPose(tuple(map(float, position)), pitch, yaw, roll, tuple(map(float, res.best.q)))
 
 
-def random_arm_pose(rng: np.random.Generator) -> ArmPose:
-    """A plausible placing pose in front of the robot above the table."""
+def _solve(profile: RobotProfile, pose: PlacingPose) -> ArmPose:
+    return solve_arm_pose(profile, pose.position, *np.radians([pose.pitch_deg, pose.yaw_deg, pose.roll_deg]))
+
+
+def random_arm_pose(profile: RobotProfile, rng: np.random.Generator) -> ArmPose:
+    """A plausible placing pose in front of the robot above the table (the profile's ranges)."""
+    sc = profile.scenario
     for _ in range(50):
-        pos = (rng.uniform(0.55, 0.68), rng.uniform(-0.28, 0.0), rng.uniform(0.93, 1.0))
+        pos = tuple(rng.uniform(lo, hi) for lo, hi in sc.random_position)
+        angles = [np.radians(rng.uniform(*r)) for r in (sc.random_pitch_deg, sc.random_yaw_deg, sc.random_roll_deg)]
         try:
-            return solve_arm_pose(
-                pos, rng.uniform(np.radians(25), np.radians(55)), rng.uniform(np.radians(-25), np.radians(15)),
-                rng.uniform(np.radians(-15), np.radians(15)),
-            )
+            return solve_arm_pose(profile, pos, *angles)
         except IKNotConvergedError:
             continue
-    raise RuntimeError("no reachable placing pose found in 50 draws")
+    raise RuntimeError(f"no reachable placing pose found in 50 draws for robot {profile.name!r}")
 
 
-EVAL_POSE_PARAMS = (
-    ((0.62, -0.15, 0.97), 40, -5, 0),
-    ((0.58, -0.24, 0.95), 30, -20, 8),
-    ((0.66, -0.06, 0.99), 50, 8, -8),
-    ((0.64, -0.12, 0.96), 35, -10, -5),
-    ((0.56, -0.20, 0.99), 45, 0, 10),
-)
+_EVAL: dict[str, tuple[ArmPose, ...]] = {}
 
 
-@lru_cache(maxsize=1)
-def evaluation_arm_poses() -> tuple[ArmPose, ...]:
-    """The five fixed placing poses of the evaluation protocol."""
-    return tuple(solve_arm_pose(p, *np.radians([a, y, r])) for p, a, y, r in EVAL_POSE_PARAMS)
+def evaluation_arm_poses(profile: RobotProfile) -> tuple[ArmPose, ...]:
+    """The fixed placing poses of the evaluation protocol (computed once per process and robot)."""
+    key = f"{profile.source}:{profile.name}"
+    if key not in _EVAL:
+        _EVAL[key] = tuple(_solve(profile, pose) for pose in profile.scenario.evaluation_poses)
+    return _EVAL[key]
 
 
 @dataclass(frozen=True)
@@ -109,30 +107,42 @@ class InHandPose:
         return R, p
 
 
-def fits_in_hand(spec: ObjectSpec, pose: InHandPose) -> bool:
-    """The object must not reach the palm and must cross the pad centre region."""
+def check_fits_gripper(spec: ObjectSpec, profile: RobotProfile) -> None:
+    """Raise ObjectDoesNotFitError when the object is wider than the gripper opens."""
+    width = 2 * profile.gripper.open
+    if spec.grasp_width + GRASP_MARGIN > width + 1e-9:
+        raise ObjectDoesNotFitError(
+            f"object {spec.name!r}: grasp width {spec.grasp_width:.3f} m exceeds the gripper opening of robot "
+            f"{profile.name!r} ({width:.3f} m, {GRASP_MARGIN * 1000:.0f} mm margin needed)"
+        )
+
+
+def fits_in_hand(spec: ObjectSpec, pose: InHandPose, palm_clearance: float) -> bool:
+    """The object must not reach the palm (``palm_clearance`` m from G along -z_G)."""
     R, t = pose.transform()
     hx, hz = spec.size[0] / 2, spec.size[2] / 2
     corners = np.array([[sx * hx, 0, sz * hz] for sx in (-1, 1) for sz in (-1, 1)])
     zmin = (t + corners @ R.T)[:, 2].min()
-    return bool(zmin > -PALM_CLEARANCE)
+    return bool(zmin > -palm_clearance)
 
 
-def sample_in_hand(spec: ObjectSpec, rng: np.random.Generator, theta: float | None = None) -> InHandPose:
-    """A random in-hand pose (theta uniform in +-80 deg unless given) that fits in the hand."""
+def sample_in_hand(spec: ObjectSpec, rng: np.random.Generator, theta: float | None, palm_clearance: float) -> InHandPose:
+    """A random in-hand pose (theta uniform in +-80 deg unless given) that fits in the hand.
+    Raises ObjectDoesNotFitError when none does."""
     for _ in range(100):
         th = rng.uniform(-MAX_INHAND_ANGLE, MAX_INHAND_ANGLE) if theta is None else theta
         pose = InHandPose(
             th, rng.uniform(-0.015, 0.015), rng.uniform(-0.008, 0.008),
             rng.uniform(-np.radians(3), np.radians(3)), rng.uniform(-np.radians(3), np.radians(3)),
         )
-        if fits_in_hand(spec, pose):
+        if fits_in_hand(spec, pose, palm_clearance):
             return pose
         if theta is not None:  # shrink offsets for a fixed angle
             pose = InHandPose(th)
-            if fits_in_hand(spec, pose):
+            if fits_in_hand(spec, pose, palm_clearance):
                 return pose
-    raise ValueError(f"{spec.name} does not fit in the hand at theta={theta}")
+    at = "any in-hand angle" if theta is None else f"theta={np.degrees(theta):.1f} deg"
+    raise ObjectDoesNotFitError(f"object {spec.name!r} does not fit in the hand at {at} (it would reach the palm)")
 
 
 def protocol_angles(n: int, rng: np.random.Generator, jitter: bool = True) -> np.ndarray:
@@ -157,28 +167,30 @@ class HandOver:
 
 def perform_handover(world: SimWorld, ho: HandOver, settle: float = 0.5, close_timeout: float = 0.6) -> None:
     """Teleport the arm to the placing pose, tare the F/T sensor, put the object between the open
-    fingers with gravity off, close under force control, switch gravity on and settle."""
+    fingers with gravity off, close under force control, switch gravity on and settle. A new grasp
+    draws the pads' per-grasp misalignment. Raises GraspError, ObjectDoesNotFitError."""
     spec = ho.spec
-    opening = min(FINGER_OPEN, spec.grasp_width / 2 + 0.006)
+    check_fits_gripper(spec, world.profile)
+    opening = min(world.profile.gripper.open, spec.grasp_width / 2 + GRASP_MARGIN)
     world.remove_object()
     world.set_gravity(True)
     world.reset_arm(np.array(ho.arm_pose.q), fingers=opening)
-    world.open_fingers(opening)
     world.step(30)
-    world.tare_wrench()
+    world.sensors.tare_wrench()
     world.set_gravity(False)
     T = world.tcp_pose()
     R_GO, p_GO = ho.in_hand.transform()
     world.spawn_object(spec, T[:3, :3] @ R_GO, T[:3, :3] @ p_GO + T[:3, 3])
-    world.close_fingers(spec.grip_force)
+    world.sensors.pad.new_grasp(world.rng)
+    world.fingers.close(min(spec.grip_force, world.profile.gripper.max_grip_force))
     steps = int(close_timeout / world.config.time_step)
     for _ in range(steps // 10):
         world.step(10)
-        if np.all(world.pad_contact_forces()[:, 0] > 0.5 * spec.grip_force):
+        if np.all(world.sensors.pad_contact_forces()[:, 0] > 0.5 * spec.grip_force):
             break
     world.step(50)
     world.set_gravity(True)
     world.step(int(settle / world.config.time_step))
-    f = world.pad_contact_forces()[:, 0]
+    f = world.sensors.pad_contact_forces()[:, 0]
     if not np.all(f > 0.2 * spec.grip_force):
         raise GraspError(f"grasp of {spec.name} failed: pad forces {f.round(2)} N")

@@ -1,0 +1,33 @@
+"""The evaluation's PNG: success rate and angular error per object and method."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def plot(summary: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    objs = list(summary["per_object"])
+    methods = list(summary["methods"])
+    x = np.arange(len(objs))
+    w = 0.8 / max(1, len(methods))
+    fig, axes = plt.subplots(2, 1, figsize=(max(8, 1.2 * len(objs) + 2), 7), sharex=True)
+    for i, m in enumerate(methods):
+        s = [summary["per_object"][o][m] for o in objs]
+        axes[0].bar(x + i * w, [100 * (v["success_rate"] or 0) for v in s], w, label=m)
+        axes[1].bar(x + i * w, [v["mean_angular_error"] or 0 for v in s], w, yerr=[v["std_angular_error"] or 0 for v in s], capsize=2)
+    axes[0].set_ylabel("success (%)")
+    axes[1].set_ylabel("angular error (rad)")
+    axes[1].set_xticks(x + 0.4 - w / 2, objs, rotation=30, ha="right")
+    axes[0].legend(ncol=len(methods), fontsize=8)
+    for ax in axes:
+        ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,166 @@
+"""From contact geometry to per-taxel forces (N): where on the pad the contact force goes.
+
+Input is a :class:`ContactSnapshot` taken from the physics (pad poses, the object's pose and
+primitives, the pads' contact forces). Two models:
+
+* :class:`WinklerContact` (realistic, the default): the pad's sensing plane is misaligned against
+  the finger by a small fixed tilt plus a per-grasp random part (an adapter, finger compliance);
+  its compliant layer is a Winkler foundation of ``taxel_stiffness`` N/m per taxel, locally
+  stiffened near the object's face boundary by the object's :class:`~sim_harness.materials.Material`.
+  The indentation depth is solved so that the layer carries exactly the pad's load, so contact
+  area and peak pressure follow from force, stiffness and geometry.
+* :class:`IdealContact` (``--sensor ideal``): the first model of this project: the gap becomes a
+  virtual indentation ``max(0, compliance - gap)`` on a perfectly aligned pad, scaled to the load.
+
+Both add the shear crosstalk: the foam reads ``shear_crosstalk`` of the pads' *net* tangential load
+as pressure (it makes a table contact visible while the grip force is held). pybullet's per-pad
+friction forces also carry internal forces that wind up between the pads (measured 3 -> 11 N per
+pad over 8 s of arm motion with a 1 N object), which a real foam would not feel.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from estimators.sensor_profile import PadLayout
+from motion.rotation import axis_angle
+from sim_harness.materials import Material
+from sim_harness.pad_geometry import Primitive, pad_points, ray_hits
+
+RayCast = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class ContactSnapshot:
+    """Physics state the pad models need, in W. ``pads[i]`` = (R_WP, p_WP) of pad i's frame;
+    ``normal_force`` (2,) N and ``tangential_force`` (2, 3) N per pad; ``cast`` intersects rays
+    with a mesh/URDF object (then ``primitives`` is empty and edge distances are unknown)."""
+
+    pads: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+    normal_force: np.ndarray
+    tangential_force: np.ndarray
+    R_WO: np.ndarray | None = None
+    p_WO: np.ndarray | None = None
+    primitives: list[Primitive] = field(default_factory=list)
+    material: Material | None = None
+    cast: RayCast | None = None
+
+    def pad_loads(self, shear_crosstalk: float) -> np.ndarray:
+        """Load each pad carries (N): its normal force plus its share of the net shear crosstalk."""
+        touching = self.normal_force > 0.0
+        shear = shear_crosstalk * float(np.linalg.norm(self.tangential_force.sum(axis=0))) / max(1, int(touching.sum()))
+        return np.where(touching, self.normal_force + shear, 0.0)
+
+    def hits(self, origins: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.primitives:
+            return ray_hits(origins, direction, self.R_WO, self.p_WO, self.primitives)
+        if self.cast is not None:
+            return self.cast(origins, direction)
+        return np.full(len(origins), np.inf), np.full(len(origins), np.inf)
+
+
+def _inward(pad: int) -> np.ndarray:
+    """Inward normal of pad ``pad`` in its own frame: the left pad looks along -y_G, the right along +y_G."""
+    return np.array([0.0, -1.0 if pad == 0 else 1.0, 0.0])
+
+
+class _RayModel:
+    def __init__(self, layout: PadLayout, supersample: int):
+        self.layout = layout
+        self.k = supersample
+        self._pts = [pad_points(layout, i, supersample) for i in (0, 1)]
+
+    def _rays(self, snap: ContactSnapshot, pad: int, R_tilt: np.ndarray | None = None):
+        R, t = snap.pads[pad]
+        Rp = R if R_tilt is None else R @ R_tilt
+        return t + self._pts[pad] @ Rp.T, Rp @ _inward(pad)
+
+    def _per_taxel(self, per_ray: np.ndarray) -> np.ndarray:
+        return per_ray.reshape(self.layout.rows, self.layout.columns, self.k * self.k)
+
+
+class IdealContact(_RayModel):
+    """Aligned pad, virtual indentation ``max(0, compliance - gap)`` (capped at 3x), scaled to the load."""
+
+    def __init__(self, layout: PadLayout, compliance: float = 1e-3, supersample: int = 4, shear_crosstalk: float = 0.3):
+        super().__init__(layout, supersample)
+        self.compliance, self.shear_crosstalk = compliance, shear_crosstalk
+
+    def new_grasp(self, rng: np.random.Generator) -> None:
+        """Nothing varies per grasp in the ideal model."""
+
+    def forces(self, snap: ContactSnapshot) -> np.ndarray:
+        out = np.zeros(self.layout.shape)
+        loads = snap.pad_loads(self.shear_crosstalk)
+        for i in (0, 1):
+            if loads[i] <= 0:
+                continue
+            gap, _ = snap.hits(*self._rays(snap, i))
+            ind = self._per_taxel(np.clip(self.compliance - gap, 0.0, 3.0 * self.compliance)).mean(axis=2)
+            s = float(ind.sum())
+            if s > 0:
+                out[i] = ind * (loads[i] / s)
+        return out
+
+
+def winkler_forces(gap: np.ndarray, stiffness: np.ndarray, load: float) -> np.ndarray:
+    """Per-ray forces of a Winkler layer: f = k * max(0, delta - gap) with the depth delta chosen so
+    that sum(f) = load. Exact: the total force is piecewise linear in delta (gaps sorted)."""
+    g = np.where(np.isfinite(gap), gap, np.inf)
+    if load <= 0 or not np.isfinite(g).any():
+        return np.zeros_like(gap)
+    order = np.argsort(g)
+    gs, ks = g[order], stiffness[order]
+    finite = np.isfinite(gs)
+    gs, ks = gs[finite], ks[finite]
+    cum_k, cum_kg = np.cumsum(ks), np.cumsum(ks * gs)
+    at_gap = cum_k * gs - cum_kg  # total force when delta reaches each sorted gap
+    i = max(int(np.searchsorted(at_gap, load)) - 1, 0)
+    delta = (load + cum_kg[i]) / cum_k[i]
+    return np.maximum(0.0, delta - np.where(np.isfinite(gap), gap, np.inf)) * stiffness
+
+
+class WinklerContact(_RayModel):
+    """Misaligned pad on a Winkler layer, stiffened at object face edges (see the module docstring).
+
+    ``misalignment``: per pad (tilt about x, tilt about z) of the sensing plane, rad;
+    ``misalignment_random``: std (rad) of a per-grasp tilt added to both axes of both pads."""
+
+    def __init__(
+        self, layout: PadLayout, misalignment: np.ndarray, misalignment_random: float, taxel_stiffness: float,
+        supersample: int = 4, shear_crosstalk: float = 0.3,
+    ):
+        super().__init__(layout, supersample)
+        self.misalignment = np.asarray(misalignment, dtype=float).reshape(2, 2)
+        self.misalignment_random = float(misalignment_random)
+        self.taxel_stiffness = float(taxel_stiffness)
+        self.shear_crosstalk = shear_crosstalk
+        self._grasp_tilt = np.zeros((2, 2))
+        self._tilts = [self._rotation(i) for i in (0, 1)]
+
+    def _rotation(self, pad: int) -> np.ndarray:
+        ax, az = self.misalignment[pad] + self._grasp_tilt[pad]
+        return axis_angle([1.0, 0.0, 0.0], ax) @ axis_angle([0.0, 0.0, 1.0], az)
+
+    def new_grasp(self, rng: np.random.Generator) -> None:
+        """Draw the per-grasp part of the misalignment (call once per grasp)."""
+        self._grasp_tilt = self.misalignment_random * rng.standard_normal((2, 2))
+        self._tilts = [self._rotation(i) for i in (0, 1)]
+
+    def forces(self, snap: ContactSnapshot) -> np.ndarray:
+        out = np.zeros(self.layout.shape)
+        loads = snap.pad_loads(self.shear_crosstalk)
+        k_ray = self.taxel_stiffness / (self.k * self.k)
+        mat = snap.material
+        for i in (0, 1):
+            if loads[i] <= 0:
+                continue
+            gap, edge = snap.hits(*self._rays(snap, i, self._tilts[i]))
+            stiff = np.full(len(gap), k_ray)
+            if mat is not None and mat.edge_gain > 0:
+                stiff = stiff * (1.0 + mat.edge_gain * np.exp(-np.where(np.isfinite(edge), edge, np.inf) / mat.edge_length))
+            out[i] = self._per_taxel(winkler_forces(gap, stiff, float(loads[i]))).sum(axis=2)
+        return out

@@ -1,0 +1,113 @@
+"""Geometry of pad contact: rays from the pad surface to the object's primitives.
+
+From every ray origin on a pad (``supersample``^2 per taxel) a ray travels along the pad's
+inward normal. For each ray we get the signed gap to the object's first surface (negative where
+the soft pybullet pad lets the object penetrate, +inf on a miss) and, where the ray hits, the
+distance of the hit point from the boundary of the face it hits (m): the edge of a box face, the
+rim of a cylinder's side or cap. The pad model uses that distance for the pressure concentration
+at a face's edge. Rays are intersected analytically with cylinders and boxes in numpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from estimators.sensor_profile import PadLayout
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """A convex piece of an object: kind 'cylinder' (radius, half_height) or 'box' (half extents),
+    posed in the object frame O by (R_OP, p_OP)."""
+
+    kind: str
+    dims: tuple[float, ...]
+    R_OP: np.ndarray
+    p_OP: np.ndarray
+
+
+def pad_points(layout: PadLayout, pad: int, supersample: int) -> np.ndarray:
+    """Ray origins on pad ``pad``'s surface in its pad frame (axes = G axes, surface at y = 0),
+    (rows * columns * k * k, 3), ordered row-major over taxels, then over sub-samples."""
+    k = supersample
+    x, z = layout.taxel_xz(pad)
+    sub = ((np.arange(k) + 0.5) / k - 0.5) * layout.pitch
+    du, dv = np.meshgrid(sub, sub, indexing="ij")  # offsets along the two in-plane G axes
+    X = x[:, :, None, None] + du[None, None]
+    Z = z[:, :, None, None] + dv[None, None]
+    pts = np.stack([X, np.zeros_like(X), Z], axis=-1)
+    return pts.reshape(-1, 3)
+
+
+def _slab(o: np.ndarray, d: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Entry/exit parameters of rays o + t d (scalar direction component d) through |x| <= h."""
+    if abs(d) < 1e-12:
+        inside = np.abs(o) <= h
+        return np.where(inside, -np.inf, np.inf), np.where(inside, np.inf, -np.inf)
+    t1 = (-h - o) / d
+    t2 = (h - o) / d
+    return (t1, t2) if d > 0 else (t2, t1)
+
+
+def _box(o: np.ndarray, d: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(entry, exit, edge distance at the entry point) for a box of half extents h."""
+    tn = np.full(len(o), -np.inf)
+    tf = np.full(len(o), np.inf)
+    face = np.zeros(len(o), dtype=int)
+    for k in range(3):
+        a, b = _slab(o[:, k], d[k], h[k])
+        face = np.where(a > tn, k, face)
+        tn, tf = np.maximum(tn, a), np.minimum(tf, b)
+    hit = np.where(np.isfinite(tn), tn, 0.0)
+    x = o + hit[:, None] * d
+    edge = np.full(len(o), np.inf)
+    for k in range(3):
+        edge = np.where(face != k, np.minimum(edge, h[k] - np.abs(x[:, k])), edge)
+    return tn, tf, edge
+
+
+def _cylinder(o: np.ndarray, d: np.ndarray, r: float, hh: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(entry, exit, edge distance) for a cylinder about z of radius r and half height hh."""
+    a = d[0] ** 2 + d[1] ** 2
+    c = o[:, 0] ** 2 + o[:, 1] ** 2 - r * r
+    if a < 1e-12:
+        inside = c <= 0
+        tn, tf = np.where(inside, -np.inf, np.inf), np.where(inside, np.inf, -np.inf)
+    else:
+        b = 2 * (o[:, 0] * d[0] + o[:, 1] * d[1])
+        disc = b * b - 4 * a * c
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        miss = disc < 0
+        tn = np.where(miss, np.inf, (-b - sq) / (2 * a))
+        tf = np.where(miss, -np.inf, (-b + sq) / (2 * a))
+    z1, z2 = _slab(o[:, 2], d[2], hh)
+    side = tn >= z1
+    t_in, t_out = np.maximum(tn, z1), np.minimum(tf, z2)
+    hit = np.where(np.isfinite(t_in), t_in, 0.0)
+    x = o + hit[:, None] * d
+    edge = np.where(side, hh - np.abs(x[:, 2]), r - np.hypot(x[:, 0], x[:, 1]))
+    return t_in, t_out, edge
+
+
+def ray_hits(
+    origins_W: np.ndarray, direction_W: np.ndarray, R_WO: np.ndarray, p_WO: np.ndarray, prims: list[Primitive]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(gap, edge distance) per ray, both in m: the signed distance along the ray to the object's
+    first surface (+inf on a miss) and that hit point's distance from its face boundary."""
+    gap = np.full(len(origins_W), np.inf)
+    edge = np.full(len(origins_W), np.inf)
+    for pr in prims:
+        R = R_WO @ pr.R_OP
+        p = p_WO + R_WO @ pr.p_OP
+        o = (origins_W - p) @ R  # = R^T (x - p) row-wise
+        d = R.T @ direction_W
+        if pr.kind == "box":
+            tn, tf, e = _box(o, d, np.asarray(pr.dims, dtype=float))
+        else:
+            tn, tf, e = _cylinder(o, d, pr.dims[0], pr.dims[1])
+        better = (tn <= tf) & (tf > 0) & (tn < gap)
+        gap = np.where(better, tn, gap)
+        edge = np.where(better, np.maximum(e, 0.0), edge)
+    return gap, edge
