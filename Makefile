@@ -34,12 +34,14 @@ lint: setup
 bench: setup
 	for b in bench/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
-# regenerate the shipped models and Table I from scratch (~2 min on 2 cores)
+# regenerate the shipped models and Table I from scratch (~5 min on 2 cores): 4,800 hand-overs with
+# domain-randomised pads around the calibrated Myrmex model, the three variants with augmentation
+ROBOT ?= tiago
+MODELS ?= estimators/models
 models: setup
-	$(BIN)/place-by-touch collect --objects cylinder,cuboid --samples 1600 --workers 2 --seed 0 --out $(OUT)/train_1600.npz
-	$(BIN)/place-by-touch train --data $(OUT)/train_1600.npz --variant all --epochs 40 --seed 0 --out estimators/models --table docs/table1.md
-	mv estimators/models/*_loss.png docs/ 2>/dev/null || true
-	$(BIN)/python tests/data/make_recorded_samples.py $(OUT)/train_1600.npz
+	$(BIN)/place-by-touch collect --robot $(ROBOT) --objects cylinder,cuboid --samples 4800 --workers 2 --seed 0 --out $(OUT)/train_$(ROBOT).npz
+	$(BIN)/place-by-touch train --data $(OUT)/train_$(ROBOT).npz --variant all --epochs 40 --seed 0 --out $(MODELS) --plots docs --table docs/table1_$(ROBOT).md --force
+	$(BIN)/python tests/data/make_recorded_samples.py $(OUT)/train_$(ROBOT).npz $(MODELS)
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

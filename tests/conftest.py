@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 DATA = Path(__file__).parent / "data"
+REAL_MYRMEX = Path(__file__).resolve().parents[2] / "shared" / "real_myrmex"
 
 
 @pytest.fixture(scope="session")
@@ -16,26 +17,32 @@ def lib():
 
 
 @pytest.fixture(scope="session")
-def world():
+def tiago():
+    from place_skill.robot_profile import load_robot_profile
+
+    return load_robot_profile("tiago")
+
+
+@pytest.fixture
+def world(tiago):
+    """A fresh pybullet world per test (tests change it: objects, grasps, faults)."""
     from sim_harness.world import SimWorld
 
-    w = SimWorld(seed=0)
+    w = SimWorld(seed=0, robot=tiago)
     yield w
     w.close()
 
 
 @pytest.fixture(scope="session")
-def arm_poses():
+def arm_poses(tiago):
     from sim_harness.scenario import evaluation_arm_poses
 
-    return evaluation_arm_poses()
+    return evaluation_arm_poses(tiago)
 
 
 @pytest.fixture(scope="session")
-def model():
-    from motion.kinematics import RobotModel
-
-    return RobotModel()
+def model(tiago):
+    return tiago.kinematics()
 
 
 @pytest.fixture(scope="session")
@@ -50,15 +57,30 @@ def rng():
     return np.random.default_rng(1234)
 
 
+@pytest.fixture
+def real_myrmex():
+    if not (REAL_MYRMEX / "index.json").is_file():
+        pytest.skip(f"real Myrmex recordings not found at {REAL_MYRMEX} (shared/real_myrmex is not part of this checkout)")
+    return REAL_MYRMEX
+
+
 @pytest.fixture(autouse=True)
 def clean_blackboard():
     """py_trees' blackboard is process-global: start every test with an empty one."""
-    try:
-        import py_trees
-    except ImportError:  # pragma: no cover
-        yield
-        return
+    import py_trees
+
     py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=0)
     py_trees.blackboard.Blackboard.clear()
     yield
     py_trees.blackboard.Blackboard.clear()
+
+
+@pytest.fixture
+def registry():
+    """Register estimators for one test only (the registry is process-wide)."""
+    import estimators.registry as reg
+
+    saved = dict(reg._registered)
+    yield reg
+    reg._registered.clear()
+    reg._registered.update(saved)

@@ -1,4 +1,4 @@
-"""Behaviour tests with a fake robot, ticked by hand."""
+"""Behaviour tests with a fake robot, ticked by hand: ports, failures, safety rules."""
 
 from __future__ import annotations
 
@@ -9,12 +9,13 @@ from fakes import FakeRobot, line_image, tick_into_descent, tick_until_done
 from py_trees.common import Status
 
 from motion.errors import IKNotConvergedError
-from place_skill.contact import ContactConfig, ContactDetector
 from place_skill.executor import InlineExecutor
+from place_skill.ports import PORTS, PlaceResult, read, read_result
 from trees import create_place_by_touch
 
 NS = "/place_by_touch"
 BB = py_trees.blackboard.Blackboard
+CONTACT = 0.84  # TCP height (m) at which the fake object meets the table (Q_PLACE is ~0.95)
 
 
 def build(robot, **cfg):
@@ -25,50 +26,108 @@ def build(robot, **cfg):
 
 
 def error():
-    return BB.get(f"{NS}/error")
+    return read(NS, "error")
 
 
-def result():
-    return BB.get(f"{NS}/result")
+def result() -> PlaceResult:
+    return read_result(NS)
 
 
-def test_full_success_path():
-    robot = FakeRobot(theta=0.5, contact_torso=0.22)
+def test_full_success_path_checks_what_it_reports():
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT)
     root = build(robot)
     assert tick_until_done(root, robot) is Status.SUCCESS
     r = result()
-    assert r["success"] and r["failure_code"] is None
-    assert r["angular_error"] < 0.05
-    assert r["contact_height"] is not None
-    assert set(r["phase_times"]) == {"estimate", "align", "lower", "release"}
-    assert len(robot.executed) == 4  # align, descent, unload, retreat
-    unload = robot.executed[2]
-    assert unload.positions[-1, 0] > unload.positions[0, 0]  # the unload moves up
-    assert robot.opened_at is not None and robot.stops >= 2  # stopped at contact and once unloaded
-    # after the alignment the estimated placing normal points up
-    est = BB.get(f"{NS}/estimate")
-    R_WG = robot.kinematics.tcp_pose(robot.q)[:3, :3]
+    assert r.success and r.failure_code is None and r.touched_table and r.strategy == "estimate"
+    assert set(r.phase_times) == {"estimate", "align", "lower", "verify", "release"}
+    assert r.residual_tilt == 0.0 and len(r.contact_tilts) == 1 and r.contact_tilts[0] < 0.05
+    assert robot.opened_at is not None
+    # after the alignment the estimated placing normal pointed up (in the pose before the pivot)
+    est = read(NS, "estimate")
+    R_WG = robot.kinematics.tcp_pose(np.array(read(NS, "contact").q))[:3, :3]
     assert (R_WG @ est.z_p_G)[2] > np.cos(0.05)
-    assert BB.get(f"{NS}/contact")["tcp_height"] < BB.get(f"{NS}/correction")["duration"] + 10
+    c = read(NS, "contact")
+    assert c.tcp_height == pytest.approx(r.contact_height) and c.force_change < -0.5 and c.weight == pytest.approx(1.0, abs=0.1)
+
+
+def test_each_phase_registers_only_its_declared_ports():
+    root = create_place_by_touch(namespace=NS)
+    for b in root.iterate():
+        if hasattr(b, "phase") and b.phase in PORTS:
+            reads, writes = PORTS[b.phase]
+            keys = {k.split("/")[-1] for k in b.blackboard.remappings}
+            assert keys == set(reads) | set(writes), b.name
 
 
 @pytest.mark.parametrize(
     "image, code",
     [
-        (np.full((2, 16, 16), np.nan, np.float32), "invalid_input"),
+        (np.full((2, 16, 16), np.nan, np.float32), "sensor_invalid"),
         (np.zeros((2, 16, 16), np.float32), "no_contact"),
-        (np.full((2, 16, 16), 0.3, np.float32), "low_confidence"),
-        (line_image(0.3) * 3, "invalid_input"),
+        (line_image(0.3) * 3, "sensor_invalid"),
+        (np.zeros((2, 8, 8), np.float32), "sensor_invalid"),
     ],
 )
-def test_estimation_failures_do_not_move_the_robot(image, code):
+def test_bad_images_at_estimation_never_move_the_robot(image, code):
     robot = FakeRobot()
     robot.image = image
     root = build(robot)
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == code and error()["phase"] == "estimate" and error()["message"]
-    assert result()["failure_code"] == code and not result()["success"]
+    assert error().code.value == code and error().phase == "estimate" and error().message
+    assert result().failure_code == code and not result().success
     assert robot.executed == []
+
+
+def test_low_confidence_fails_without_probing_and_probes_with_it():
+    robot = FakeRobot()
+    robot.image = np.full((2, 16, 16), 0.3, np.float32)  # pad-filling patch: no axis
+    root = build(robot, probe_on_low_confidence=False)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "low_confidence" and robot.executed == []
+    BB.clear()
+    robot = FakeRobot(contact_height=CONTACT)
+    robot.image = np.full((2, 16, 16), 0.3, np.float32)
+    root = build(robot, probe_on_low_confidence=True)
+    tick_until_done(root, robot)
+    assert result().strategy == "probe" and result().phase_times.get("align") is not None
+
+
+def test_every_parameter_is_validated_before_any_motion():
+    for key, bad in (("descent_speed", 2.0), ("max_travel", -1.0), ("contact_threshold", 0.0), ("retreat_distance", 5.0),
+                     ("verify_contact", "yes"), ("probe_on_low_confidence", 3)):
+        BB.clear()
+        robot = FakeRobot(contact_height=CONTACT)
+        root = build(robot)
+        BB.set(f"{NS}/{key}", bad)
+        assert tick_until_done(root, robot) is Status.FAILURE, key
+        assert error().code.value == "bad_parameter" and key in error().message and error().phase == "estimate"
+        assert robot.executed == [], key
+
+
+def test_descent_speed_beyond_the_robots_lift_limit_is_refused():
+    robot = FakeRobot(contact_height=CONTACT)
+    root = build(robot)
+    BB.set(f"{NS}/descent_speed", 0.2)  # allowed in general (Cartesian), not for TIAGo's torso (0.07 m/s)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "bad_parameter" and "this robot's limit" in error().message and robot.executed == []
+
+
+def test_sensor_wait_gives_a_late_stream_time_then_fails_with_dropout():
+    robot = FakeRobot(contact_height=CONTACT)
+    robot.tactile_on = False
+    root = build(robot, sensor_wait=0.3)
+    for _ in range(10):  # 0.1 s: still waiting, not failed
+        root.tick_once()
+        robot.advance(0.01)
+    assert root.status is Status.RUNNING and "waiting" in root.tip().feedback_message
+    robot.tactile_on = True
+    assert tick_until_done(root, robot) is Status.SUCCESS
+    BB.clear()
+    robot = FakeRobot()
+    robot.tactile_on = False
+    root = build(robot, sensor_wait=0.3)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "sensor_dropout" and robot.executed == []
 
 
 def test_infeasible_alignment_fails_before_motion():
@@ -77,40 +136,40 @@ def test_infeasible_alignment_fails_before_motion():
     robot.mocap_value = R_WG  # placing normal = +z_G: the object would end above the wrist
     root = build(robot, estimator="mocap")
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "infeasible_alignment" and robot.executed == []
+    assert error().code.value == "infeasible_alignment" and robot.executed == []
 
 
-def test_ik_failure_is_reported(monkeypatch):
-    import place_skill.behaviours as b
+def test_ik_failure_is_reported_with_its_code(monkeypatch):
+    import place_skill.behaviours.align as align
 
     def boom(*a, **k):
         raise IKNotConvergedError("no seed converged", 0.4)
 
-    monkeypatch.setattr(b, "plan_alignment", boom)
+    monkeypatch.setattr(align, "plan_alignment", boom)
     robot = FakeRobot()
     root = build(robot)
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "ik_failed" and "0.4" in error()["message"] and robot.executed == []
+    assert error().code.value == "ik_failed" and "0.4" in error().message and robot.executed == []
 
 
-def test_no_table_contact_within_max_travel_stops():
-    robot = FakeRobot(contact_torso=None)
+def test_no_table_contact_within_max_travel_stops_and_never_releases():
+    robot = FakeRobot(contact_height=None)
     root = build(robot, max_travel=0.05)
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "no_table_contact" and error()["phase"] == "lower"
-    assert robot.stops >= 1 and robot.opened_at is None  # never released the object
+    assert error().code.value == "no_table_contact" and error().phase == "lower"
+    assert robot.stops >= 1 and robot.opened_at is None
 
 
 def test_timeout_fails_and_stops_the_motion():
-    robot = FakeRobot(contact_torso=None)
+    robot = FakeRobot(contact_height=None)
     root = build(robot, lower_timeout=0.5, descent_speed=0.01)
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "timeout" and result()["failure_code"] == "timeout"
+    assert error().code.value == "timeout" and result().failure_code == "timeout"
     assert robot.stops >= 1 and robot.traj is None
 
 
 def test_preemption_mid_descent_stops_the_motion():
-    robot = FakeRobot(contact_torso=None)
+    robot = FakeRobot(contact_height=None)
     root = build(robot)
     assert tick_into_descent(root, robot, 0.5)
     assert robot.state.value == "running"
@@ -119,21 +178,89 @@ def test_preemption_mid_descent_stops_the_motion():
     assert robot.stops == stops + 1 and robot.state.value == "stopped"
 
 
-def test_sensor_dropout_during_descent():
-    robot = FakeRobot(contact_torso=None)
+@pytest.mark.parametrize("fault, code", [("dropout", "sensor_dropout"), ("nan", "sensor_invalid"), ("frozen", "sensor_invalid"),
+                                         ("range", "sensor_invalid"), ("wrench_nan", "sensor_invalid"), ("wrench_lost", "sensor_dropout")])
+def test_an_invalid_stream_during_the_descent_stops_the_robot(fault, code):
+    robot = FakeRobot(contact_height=None)
+    root = build(robot, frozen_time=0.2)
+    assert tick_into_descent(root, robot, 0.4)
+    if fault == "dropout":
+        robot.tactile_on = False
+    elif fault == "nan":
+        robot.image = np.where(line_image(robot.theta) > 0.3, np.nan, line_image(robot.theta)).astype(np.float32)
+    elif fault == "frozen":
+        robot.image = robot.tactile()
+    elif fault == "range":
+        robot.image = line_image(robot.theta) * 2.5
+    elif fault == "wrench_nan":
+        robot.wrench_value = [0, 0, np.nan, 0, 0, 0]
+    else:
+        robot.wrench_on = False
+    stops = robot.stops
+    assert tick_until_done(root, robot, max_ticks=100) is Status.FAILURE
+    assert error().code.value == code and error().phase == "lower", error()
+    assert robot.stops > stops and robot.traj is None and robot.opened_at is None
+
+
+def test_a_tactile_glitch_during_the_descent_is_not_a_contact():
+    """Noise and spikes on the pads move no force: no stop, no release, the descent goes on."""
+    robot = FakeRobot(contact_height=CONTACT)
     root = build(robot)
-    assert tick_into_descent(root, robot)
-    robot.tactile_on = False
+    assert tick_into_descent(root, robot, 0.4)
+    clean = robot.image
+    for k in range(10):  # 0.1 s of sigma 0.02 noise, then a +0.05 spike on both pads
+        robot.image = np.clip(line_image(robot.theta) + 0.02 * robot.rng.standard_normal((2, 16, 16)), 0, 1).astype(np.float32)
+        if k >= 8:
+            robot.image = np.clip(line_image(robot.theta) + 0.05, 0, 1).astype(np.float32)
+        root.tick_once()
+        robot.advance(0.01)
+        assert robot.opened_at is None and root.status is Status.RUNNING and read(NS, "contact") is None
+    robot.image = clean
+    assert tick_until_done(root, robot) is Status.SUCCESS
+    assert result().contact_height == pytest.approx(CONTACT, abs=0.01)
+
+
+def test_a_force_glitch_the_pads_do_not_confirm_is_not_a_contact():
+    robot = FakeRobot(contact_height=None)
+    root = build(robot, max_travel=0.1)
+    assert tick_into_descent(root, robot, 0.4)
+    for _ in range(3):  # the wrist's load drops by 2 N for 30 ms
+        robot.wrench_value = None
+        w = robot.wrench()
+        w[:3] += robot.kinematics.tcp_pose(robot.q)[:3, :3].T @ np.array([0.0, 0.0, -2.0])
+        robot.wrench_value = w
+        root.tick_once()
+        robot.advance(0.01)
+    robot.wrench_value = None
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "sensor_dropout" and robot.stops >= 1
+    assert error().code.value == "no_table_contact" and robot.opened_at is None
+
+
+def test_release_only_when_the_table_carries_the_object():
+    """When the support gives way during the release (a table edge, a falling object), the wrist
+    takes the weight back: the gripper ends closed and the run fails with a code."""
+    robot = FakeRobot(contact_height=CONTACT)
+    root = build(robot, verify_contact=False)
+    seen = {"release": False}
+    for _ in range(6000):
+        root.tick_once()
+        tip = root.tip()
+        if tip is not None and tip.name == "ReleaseAndRetract" and not seen["release"]:
+            seen["release"] = True
+            robot.contact_height = None  # the support vanishes (a table edge, a falling object)
+        if root.status in (Status.SUCCESS, Status.FAILURE):
+            break
+        robot.advance(0.01)
+    assert root.status is Status.FAILURE and error().code.value in ("not_supported", "object_dropped")
+    assert error().phase == "release" and robot.opened_at is None and not result().success
 
 
 def test_estimator_parameter_switches_the_estimator():
-    robot = FakeRobot(theta=0.5, contact_torso=0.22)
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT)
     root = build(robot, estimator="pca")
     BB.set(f"{NS}/estimator", "hough")
     assert tick_until_done(root, robot) is Status.SUCCESS
-    assert BB.get(f"{NS}/estimate").estimator == "hough" and result()["estimator"] == "hough"
+    assert read(NS, "estimate").estimator == "hough" and result().estimator == "hough"
 
 
 def test_unknown_estimator_fails_before_any_motion():
@@ -143,35 +270,27 @@ def test_unknown_estimator_fails_before_any_motion():
     root = build(robot)
     BB.set(f"{NS}/estimator", "crystal_ball")
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "unknown_estimator" and "available" in error()["message"]
+    assert error().code.value == "unknown_estimator" and "available" in error().message
     assert robot.executed == []
 
 
-def test_bad_parameter_on_the_blackboard_fails_the_phase():
-    robot = FakeRobot(contact_torso=0.22)
-    root = build(robot)
-    BB.set(f"{NS}/descent_speed", 2.0)
-    assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "bad_parameter" and "descent_speed" in error()["message"]
-
-
 def test_namespace_remap_and_embedding():
-    robot = FakeRobot(theta=0.2, contact_torso=0.22)
+    robot = FakeRobot(theta=0.2, contact_height=CONTACT)
     sub = create_place_by_touch(name="Place", namespace="/task/place", estimator="pca")
     root = py_trees.composites.Sequence("Task", memory=True, children=[sub])
     py_trees.trees.setup(root, robot=robot, executor=InlineExecutor())
     assert tick_until_done(root, robot) is Status.SUCCESS
-    assert BB.get("/task/place/result")["success"] and not BB.exists(f"{NS}/result")
+    assert read_result("/task/place").success and read_result(NS) is None
 
 
 def test_exceptions_never_escape_into_the_tree(monkeypatch):
-    import place_skill.behaviours as b
+    import place_skill.behaviours.descent as d
 
-    monkeypatch.setattr(b, "descent_plan", lambda *a, **k: 1 / 0)
+    monkeypatch.setattr(d, "descent_plan", lambda *a, **k: 1 / 0)
     robot = FakeRobot()
     root = build(robot)
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "internal_error" and "ZeroDivisionError" in error()["message"]
+    assert error().code.value == "internal_error" and "ZeroDivisionError" in error().message
 
 
 def test_tree_builds_and_renders_without_robot_or_ros(tmp_path):
@@ -181,34 +300,79 @@ def test_tree_builds_and_renders_without_robot_or_ros(tmp_path):
     paths = render_tree(root, tmp_path, "pbt")
     assert any(p.endswith((".dot", ".png")) for p in paths.values())
     names = [n.name for n in root.iterate()]
-    assert names.index("EstimatePlacingNormal") < names.index("AlignObject") < names.index("LowerUntilContact") < names.index("ReleaseAndRetract")
+    order = ["EstimatePlacingNormal", "AlignObject", "LowerUntilContact", "VerifyAndCorrect", "ReleaseAndRetract"]
+    assert [names.index(n) for n in order] == sorted(names.index(n) for n in order)
     assert root.memory
 
 
-def test_contact_detector_no_false_contact_in_free_air_and_fires_on_contact():
-    from sim_harness.tactile import SensorConfig, SensorModel
-
-    sensor = SensorModel(SensorConfig(), seed=11)
-    base = np.zeros((2, 16, 16))
-    base[:, :, 6:10] = 0.15 * 1.5  # a band at 0.15 full scale
-    det = ContactDetector(ContactConfig())
-    for _ in range(20000):  # 20 s at 1 kHz of free-air descent
-        assert not det.update(sensor.read(base))
-    fired = [det.update(sensor.read(base * 1.3)) for _ in range(5)]
-    assert any(fired)
-    # a slow creep of the grasp (0.01 per second) is tracked, not reported
-    det = ContactDetector(ContactConfig())
-    creep = [det.update(sensor.read(base * (1 + 0.2 * k / 1000)), k * 0.01) for k in range(1000)]
-    assert not any(creep)
-    with pytest.raises(ValueError):
-        ContactConfig(threshold=0)
-
-
-def test_pressure_drop_during_descent_fails_as_slip_and_stops():
-    robot = FakeRobot(contact_torso=None)
+def test_a_slip_during_the_descent_fails_and_stops():
+    robot = FakeRobot(contact_height=None)
     root = build(robot)
     assert tick_into_descent(root, robot, 0.5)  # calibrated, descending
-    robot.image = np.clip(line_image(robot.theta) * 0.3, 0, 1)  # the pads lose most of their load
+    robot.image = np.clip(line_image(robot.theta) * 0.3, 0, 1)  # the pads lose most of their load, no force change
     assert tick_until_done(root, robot) is Status.FAILURE
-    assert error()["code"] == "object_slipped" and error()["phase"] == "lower"
+    assert error().code.value == "object_slipped" and error().phase == "lower"
     assert robot.stops >= 1 and robot.opened_at is None
+
+
+def test_a_slip_during_the_alignment_fails_before_the_descent():
+    robot = FakeRobot(contact_height=CONTACT)
+    root = build(robot)
+    for _ in range(3000):
+        root.tick_once()
+        if len(robot.executed) == 1:
+            robot.theta += 0.6  # the object turns in the hand while the arm turns it upright
+            break
+        robot.advance(0.01)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "object_slipped" and error().phase == "align" and len(robot.executed) == 1
+
+
+def test_verify_measures_a_tilt_and_pivots_it_flat():
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.12)
+    root = build(robot)
+    assert tick_until_done(root, robot) is Status.SUCCESS, error()
+    r = result()
+    assert r.corrections == 1 and r.contact_tilts[0] == pytest.approx(0.12, abs=0.02) and r.residual_tilt == 0.0
+
+
+def test_verify_fails_when_no_face_lands_within_the_pivot():
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=1.0)  # never lands within max_pivot either way
+    root = build(robot, max_pivot=0.2)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "tilt_uncorrected" and error().phase == "verify" and robot.opened_at is None
+
+
+def test_release_refuses_to_open_when_the_table_carries_nothing():
+    from place_skill.behaviours import ReleaseAndRetract
+    from place_skill.ports import Contact
+
+    robot = FakeRobot(contact_height=None)  # the wrist carries the full weight: nothing below
+    rel = ReleaseAndRetract(namespace=NS)
+    rel.setup(robot=robot, executor=InlineExecutor())
+    w = py_trees.blackboard.Client(name="test", namespace=NS)
+    for k in ("contact", "result"):
+        w.register_key(k, access=py_trees.common.Access.WRITE)
+    w.set("result", PlaceResult("pca"))
+    w.set("contact", Contact(0.0, robot.q.tolist(), 0.9, [0.001, 0.001], -1.0, 0.0, [0.05, 0.05], "test", 1.0))
+    for _ in range(300):
+        rel.tick_once()
+        if rel.status is not Status.RUNNING:
+            break
+        robot.advance(0.01)
+    assert rel.status is Status.FAILURE and error().code.value == "not_supported"
+    assert robot.opened_at is None and robot.closed == 0
+
+
+def test_example_tree_never_retries_once_the_object_touched_the_table():
+    from place_skill.task_behaviours import CanRetry
+
+    bb = py_trees.blackboard.Client(name="t", namespace="/task/place")
+    bb.register_key("result", access=py_trees.common.Access.WRITE)
+    check = CanRetry(namespace="/task/place")
+    bb.set("result", PlaceResult("tactile", failure_code="low_confidence", failed_phase="estimate"))
+    assert check.update() is Status.SUCCESS
+    bb.set("result", PlaceResult("tactile", failure_code="not_supported", failed_phase="release", touched_table=True))
+    assert check.update() is Status.FAILURE
+    bb.set("result", PlaceResult("tactile", failure_code="bad_parameter", failed_phase="estimate"))
+    assert check.update() is Status.FAILURE

@@ -1,7 +1,7 @@
 """Rebuild tests/data/recorded_samples.npz: 16 held-out samples (8 cylinder, 8 cuboid) of the
 dataset the shipped tactile model was trained on. Run by `make models`.
 
-    python tests/data/make_recorded_samples.py out/train_1600.npz
+    python tests/data/make_recorded_samples.py out/train_tiago.npz estimators/models
 """
 
 import sys
@@ -10,14 +10,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from estimators.model_io import default_model_path
 from sim_harness.dataset import Dataset, load_dataset
 
 ds = load_dataset(sys.argv[1])
-test = np.array(torch.load(default_model_path("tactile"), weights_only=True)["meta"]["test_indices"])
+models = Path(sys.argv[2]) if len(sys.argv) > 2 else Path("estimators/models")
+test = np.array(torch.load(models / "tactile.pt", weights_only=True)["meta"]["test_indices"])
 rng = np.random.default_rng(0)
 pick = np.sort(np.concatenate([rng.choice(test[ds.objects[test] == o], 8, replace=False) for o in ("cylinder", "cuboid")]))
+meta = {k: v for k, v in ds.meta.items() if k != "sensor_draws"}
 sub = Dataset({k: v[pick] for k, v in ds.arrays.items()}, ds.objects[pick],
-              {**ds.meta, "note": "16 held-out samples of the `make models` dataset for tests"})
+              {**meta, "note": "16 held-out samples of the `make models` dataset for tests"})
 sub.save(Path(__file__).parent / "recorded_samples.npz")
 print(f"wrote {len(sub)} samples")

@@ -1,0 +1,40 @@
+"""``place-by-touch faults``: the fault campaign, every episode judged by physics."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from apps.cli.common import UserError, add_backend_args, add_robot_args, emit, load_profiles, make_backend, out_dir, positive_int, quiet_logging, seed
+
+
+def add_parser(sub) -> None:
+    f = sub.add_parser("faults", help="inject random faults at random phases and judge every episode by physics",
+                       description="Fault campaign: noise, spikes, NaN, frozen frames, dropouts, slips, grip loss, IK "
+                                   "failures, estimator exceptions, preemption; unsafe outcomes counted.")
+    f.add_argument("--episodes", type=positive_int, default=300)
+    f.add_argument("--seed", type=seed, default=0)
+    f.add_argument("--estimator", default="tactile")
+    add_robot_args(f)
+    add_backend_args(f)
+    f.add_argument("--out", type=Path, default=Path("out/faults"))
+    f.add_argument("--json", action="store_true")
+    f.add_argument("--no-progress", action="store_true")
+    f.set_defaults(func=run)
+
+
+def run(a: argparse.Namespace) -> int:
+    import estimators
+
+    quiet_logging()
+    _, sensor = load_profiles(a)
+    if a.estimator not in estimators.available():
+        raise UserError(f"argument --estimator: unknown estimator {a.estimator!r}; available: {', '.join(estimators.available())}")
+    out = out_dir(a.out)
+    from sim_harness.campaign import CampaignSetup, run_campaign
+
+    command = f"place-by-touch faults --episodes {a.episodes} --seed {a.seed} --estimator {a.estimator} --robot {a.robot} --out {a.out}"
+    res = run_campaign(a.episodes, a.seed, make_backend(a), out, CampaignSetup(a.robot, sensor, a.estimator), not a.no_progress, command)
+    emit(res, a.json, f"{res['episodes']} episodes: {res['unsafe']} unsafe, {res['crashes']} crashed, "
+                      f"{res['uncoded_failures']} uncoded failures; wrote {out}/report.md, episodes.csv")
+    return 0
