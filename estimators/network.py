@@ -39,15 +39,20 @@ def angular_loss(R_GO: torch.Tensor, R_WG: torch.Tensor, z_gt: torch.Tensor) -> 
 
 
 class PlacingNet(nn.Module):
-    """variant: tactile | tactile_ft | ft; ``pads``: (rows, columns) of one pad. stride: of both
+    """variant: tactile | tactile_ft | ft; ``pads``: (rows, columns) of one pad (default: the
+    default sensor profile's). stride: of both
     convolutions (the paper does not say; the authors' code uses 2). ``ft_mean``/``ft_std`` and the
     feature statistics are buffers saved with the weights."""
 
     def __init__(self, variant: str = "tactile", stride: int = 2, hidden: int = 128, dropout: float = 0.2,
-                 pads: tuple[int, int] = (16, 16)):
+                 pads: tuple[int, int] | None = None):
         super().__init__()
         if variant not in VARIANTS:
             raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+        if pads is None:
+            from estimators.sensor_profile import default_layout
+
+            pads = (default_layout().rows, default_layout().columns)
         self.variant, self.stride, self.hidden, self.pads = variant, stride, hidden, tuple(pads)
         n_feat = 0
         if variant != "ft":

@@ -28,9 +28,10 @@ def pivot_pose(T_WG: np.ndarray, P_W: np.ndarray, axis_W: np.ndarray, angle: flo
 
 def pivot_path(model: RobotModel, q0: np.ndarray, P_W: np.ndarray, axis_W: np.ndarray, angle: float,
                speed: float = 0.1, step: float = np.radians(1.0), lock_lift: bool = False,
-               min_angle: float = np.radians(5.0)) -> JointTrajectory:
+               min_angle: float = np.radians(5.0), rise: float = 0.0) -> JointTrajectory:
     """Joint trajectory that turns G by up to ``angle`` rad about the line (P_W, axis_W) at
-    ``speed`` rad/s; it ends early at the last reachable waypoint. Raises IKNotConvergedError when
+    ``speed`` rad/s while raising it by ``rise`` m (W z, spread evenly: a force regulator's
+    correction); it ends early at the last reachable waypoint. Raises IKNotConvergedError when
     not even ``min_angle`` is reachable."""
     if not 0 < abs(angle) <= np.pi / 2 or not speed > 0:
         raise ValueError("pivot angle must lie in (0, pi/2] rad in magnitude and speed be positive")
@@ -42,6 +43,7 @@ def pivot_path(model: RobotModel, q0: np.ndarray, P_W: np.ndarray, axis_W: np.nd
     wps = [q]
     for k in range(1, n + 1):
         T = pivot_pose(T0, np.asarray(P_W, dtype=float), np.asarray(axis_W, dtype=float), angle * k / n)
+        T[2, 3] += rise * k / n
         r = ik.solve(model, wps[-1], T[:3, :3], T[:3, 3], wps[-1], opts)
         if not r.converged(opts):
             if abs(angle) * (k - 1) / n < min_angle:

@@ -10,7 +10,15 @@ import numpy as np
 from motion.errors import LimitsViolatedError, ParameterisationError
 from motion.kinematics import JointLimits
 
-logging.getLogger("toppra").setLevel(logging.WARNING)
+
+
+def load_toppra():
+    """Import TOPP-RA (~1.5 s: it pulls in scipy.interpolate and matplotlib) and quiet its
+    per-call INFO logging. Planners call this at set-up so the first plan does not pay it."""
+    import toppra
+
+    logging.getLogger("toppra").setLevel(logging.WARNING)
+    return toppra
 
 
 @dataclass(frozen=True)
@@ -77,7 +85,7 @@ def time_parameterise(
     """Time-optimal trajectory through joint ``waypoints`` (M, n) under the velocity and
     acceleration limits scaled by ``safety``, sampled every ``dt`` s. The sampled result is checked
     against the unscaled limits. Raises :class:`ParameterisationError` if TOPP-RA fails."""
-    import toppra as ta
+    ta = load_toppra()
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
@@ -126,13 +134,18 @@ def time_parameterise(
     return out
 
 
+PACED_FLOOR = 0.01  # fraction of a joint's velocity limit that paced() always allows
+
+
 def paced(waypoints: np.ndarray, limits: JointLimits, step: float, speed: float, dt: float = 0.001) -> JointTrajectory:
     """Time a path whose consecutive waypoints are ``step`` apart in some task quantity (m of TCP
     travel, rad of turn) so that quantity moves at most ``speed`` per second: each joint's velocity
     limit becomes its largest change per unit of the quantity times ``speed``, then TOPP-RA."""
     wps = np.asarray(waypoints, dtype=float)
     per_unit = np.abs(np.diff(wps, axis=0)).max(axis=0) / step
-    v = np.minimum(limits.velocity, np.maximum(per_unit * speed, 1e-6))
+    # a joint that hardly moves keeps 1 % of its limit: a limit near 0 makes TOPP-RA infeasible
+    # (measured on a 6 mm Cartesian retreat of the Panda) and such a joint adds nothing to the speed
+    v = np.minimum(limits.velocity, np.maximum(per_unit * speed, PACED_FLOOR * limits.velocity))
     return time_parameterise(wps, JointLimits(limits.names, limits.lower, limits.upper, v, limits.acceleration), dt=dt)
 
 
