@@ -41,8 +41,8 @@ class PlaceConfig:
     max_travel: float = 0.30
     force_limit: float = 15.0  # N: wrist force change that stops any motion at once (excessive_force)
     # verify and correct at contact
-    verify_contact: bool = True
-    probe_on_low_confidence: bool = True
+    verify_contact: bool = False  # off: measured not to help (docs/design.md, "Verify and correct")
+    probe_on_low_confidence: bool = False  # off: needs verify_contact, which is measured not to help
     edge_offset: float = 0.01  # m between G and the contact point beyond which the object touches with an edge
     flat_shift: float = 0.006  # m the contact point moves inwards when the face lands flat during a pivot
     max_pivot: float = 0.6  # rad of the longest corrective pivot
@@ -52,6 +52,8 @@ class PlaceConfig:
     support_fraction: float = 0.6  # of the object's weight the table must carry before opening
     drop_fraction: float = 0.5  # of the weight lost by the wrist while opening that means a fall
     retreat_distance: float = 0.10
+    retouch: bool = True  # close on the object again after the release to check that it stood still
+    stay_tilt: float = 0.7  # rad from vertical of the re-estimated placing normal beyond which the object fell over
     retreat_speed: float = 0.05
     # per-phase timeouts on the robot's clock
     estimate_timeout: float = 3.0
@@ -95,6 +97,7 @@ RANGES: dict[str, tuple] = {
     "force_limit": (1.0, 200.0, "float"), "verify_contact": (0, 1, "bool"), "probe_on_low_confidence": (0, 1, "bool"),
     "edge_offset": (1e-3, 0.1, "float"), "flat_shift": (1e-3, 0.05, "float"), "max_pivot": (0.05, 1.5, "float"),
     "pivot_speed": (0.01, 1.0, "float"), "max_corrections": (0, 10, "int"),
+    "retouch": (0, 1, "bool"), "stay_tilt": (0.05, 1.5, "float"),
     "support_fraction": (0.0, 1.0, "float"), "drop_fraction": (0.05, 1.0, "float"), "retreat_distance": (0.0, 0.5, "float"),
     "retreat_speed": (1e-3, CARTESIAN_SPEED_LIMIT, "float"), "estimate_timeout": (0.1, 600.0, "float"),
     "align_timeout": (0.1, 600.0, "float"), "lower_timeout": (0.1, 600.0, "float"), "verify_timeout": (0.1, 600.0, "float"),

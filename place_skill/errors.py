@@ -33,6 +33,7 @@ class FailureCode(str, Enum):
     TILT_UNCORRECTED = "tilt_uncorrected"  # the object still touches with an edge after the allowed corrections
     NOT_SUPPORTED = "not_supported"  # the table does not carry the object: the gripper stays closed
     OBJECT_DROPPED = "object_dropped"  # the object was falling when the gripper opened
+    OBJECT_MOVED = "object_moved"  # the re-touch after the release found the object moved or gone
     TIMEOUT = "timeout"
     PREEMPTED = "preempted"  # a parent (or a ROS cancel) stopped the run
     INTERNAL_ERROR = "internal_error"  # a bug: an exception was caught at the tree boundary

@@ -16,8 +16,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import py_trees
 
-PARAMETERS = ("estimator", "contact_threshold", "descent_speed", "max_travel", "retreat_distance",
-              "verify_contact", "probe_on_low_confidence")
+from place_skill.config import BLACKBOARD_PARAMETERS as PARAMETERS  # the owner of the parameter names
+
 OUTPUTS = ("estimate", "observation", "correction", "contact", "result", "error")
 
 # phase -> (keys read, keys written); each behaviour registers exactly these
@@ -27,7 +27,7 @@ PORTS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "lower": (("contact_threshold", "descent_speed", "max_travel", "estimate"), ("contact", "result", "error")),
     "verify": (("verify_contact", "contact_threshold", "descent_speed", "max_travel", "estimate", "contact"),
                ("contact", "correction", "result", "error")),
-    "release": (("retreat_distance", "contact_threshold", "contact"), ("result", "error")),
+    "release": (("retreat_distance", "contact_threshold", "contact", "estimate"), ("result", "error")),
     "timeout": ((), ("result", "error")),
 }
 
@@ -76,6 +76,8 @@ class PlaceResult:
     corrections: int = 0
     residual_tilt: float | None = None  # rad the last contact still indicates (0 when it was flat)
     touched_table: bool = False
+    stay_tilt: float | None = None  # rad from vertical of the placing normal re-estimated after the release
+    retouch_offset: float | None = None  # m the re-closed fingers stopped narrower than they held the object
     failure_code: str | None = None
     failure_message: str | None = None
     failed_phase: str | None = None

@@ -72,6 +72,9 @@ class Robot(Protocol):
     def gripper_is_open(self) -> bool:
         """True once the gripper has finished opening."""
 
+    def gripper_opening(self) -> float | None:
+        """m between the fingers' closed stops (the sum of the finger joints), None if unknown."""
+
 
 def gripper_pose(robot: Robot, q: np.ndarray | None = None) -> np.ndarray | None:
     """T_WG from the kinematic model at q (default: the current joint positions)."""

@@ -107,6 +107,9 @@ class PybulletRobot:
         opened = np.all(q > self.world.profile.gripper.open - GRIPPER_OPEN_TOLERANCE)
         return bool(opened or self.world.time - self._open_since > GRIPPER_OPEN_TIMEOUT)
 
+    def gripper_opening(self) -> float | None:
+        return float(np.sum(self.world.fingers.positions()))
+
     # -- called by the harness before each physics step ---------------------------------------
     def control(self) -> None:
         if self.stuck_joint is not None and self._stuck_value is None:

@@ -40,6 +40,8 @@ class FakeRobot:
         self.pad_layout = default_layout()
         self.q = np.array(q, dtype=float)
         self.t = 0.0
+        self.opening = 0.05  # m between the fingers (gripper_opening)
+        self.falls_when_released = False  # the object is gone when the fingers close again
         self.theta = theta
         self.contact_height = contact_height
         self.tilt = tilt
@@ -132,10 +134,15 @@ class FakeRobot:
 
     def close_gripper(self):
         self.closed += 1
+        if self.opened_at is not None and self.falls_when_released:  # the fingers close on nothing
+            self.opening -= 0.03
         self.opened_at = None
 
     def gripper_is_open(self):
         return self.opened_at is not None and self.t - self.opened_at >= 0.5
+
+    def gripper_opening(self):
+        return self.opening
 
     # test driver
     def advance(self, dt: float):

@@ -56,7 +56,7 @@ def create_place_by_touch(
         (AlignObject("AlignObject", placing_configurations=placing_configurations, cache=cache, **common), cfg.align_timeout),
         (LowerUntilContact("LowerUntilContact", **common), cfg.lower_timeout),
         (VerifyAndCorrect("VerifyAndCorrect", **common), cfg.verify_timeout),
-        (ReleaseAndRetract("ReleaseAndRetract", **common), cfg.release_timeout),
+        (ReleaseAndRetract("ReleaseAndRetract", cache=cache, **common), cfg.release_timeout),
     ]
     seq = py_trees.composites.Sequence(name=name, memory=True)
     for b, t in phases:

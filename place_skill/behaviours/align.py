@@ -38,6 +38,13 @@ class AlignObject(PhaseBehaviour):
         self.placing_configurations = tuple(placing_configurations)
         self._cache = {} if cache is None else cache  # shared with EstimatePlacingNormal
 
+    def setup(self, **kwargs) -> None:
+        """Also imports TOPP-RA now, so the first alignment plan does not wait ~1.5 s for it."""
+        super().setup(**kwargs)
+        from motion.trajectory import load_toppra
+
+        load_toppra()
+
     def _start(self) -> None:
         self._future: Future | None = None
         self._executing, self._plan, self._done_at, self._skip = False, None, None, False

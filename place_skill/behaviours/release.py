@@ -27,9 +27,13 @@ import numpy as np
 from py_trees.common import Status
 
 from motion.descent import retreat_plan
+from estimators.types import Observation
+from estimators.window import window_estimate
+from motion.rotation import Z
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.config import validate_parameter
-from place_skill.errors import FailureCode
+from motion.errors import MotionError
+from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState
 
 PRESS_MARGIN = 0.3  # N of remaining press force at which the unloading stops
@@ -37,14 +41,21 @@ STAY_TIME = 0.6  # s the open gripper must feel nothing after opening
 LEAN_FORCE = 0.3  # N
 MIN_WEIGHT = 0.15  # N: lighter loads are below the wrist's resolution; tactile evidence decides
 ALARM_FRAMES = 3  # frames a release alarm must hold (the object settling as the fingers let go jolts the wrist for ~1)
+RETOUCH_TIMEOUT = 1.5  # s the re-closing fingers have to find the object again (they close from open in ~0.9 s)
+RETOUCH_SETTLE = 0.2  # s the fingers must have stood still (or the pads touched) before the verdict
+RETOUCH_TOLERANCE = 0.003  # m the re-closed fingers may stop narrower than they held the object
+STAY_FRAMES = 10  # frames of the re-gripped object the re-estimate takes its median over
+TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that counts as touching (no opening reported)
 
 
 class ReleaseAndRetract(PhaseBehaviour):
     phase = "release"
 
-    def __init__(self, name: str = "ReleaseAndRetract", unload_travel: float = 0.006, unload_speed: float = 0.002, **kw):
+    def __init__(self, name: str = "ReleaseAndRetract", unload_travel: float = 0.006, unload_speed: float = 0.002,
+                 cache: dict | None = None, **kw):
         super().__init__(name, **kw)
         self.unload_travel, self.unload_speed = unload_travel, unload_speed
+        self._cache = {} if cache is None else cache  # the estimators EstimatePlacingNormal loaded
 
     def _start(self) -> None:
         self._stage = "unloading"
@@ -66,7 +77,7 @@ class ReleaseAndRetract(PhaseBehaviour):
             return
         self.weight = self.contact.weight if (self.contact.weight or 0.0) >= MIN_WEIGHT else None
         speed = min(self.unload_speed, self.config.retreat_speed)
-        self.execute(retreat_plan(self.robot.kinematics, q, self.unload_travel, speed))
+        self._retreat(q, self.unload_travel, speed)
 
     def _read(self):
         """(q, tactile, force_up) with the streams validated; a Status on failure."""
@@ -100,6 +111,7 @@ class ReleaseAndRetract(PhaseBehaviour):
         if self._stage == "checking":
             if (why := self._not_supported(f)) is not None:
                 return self.fail(FailureCode.NOT_SUPPORTED, why)
+            self._closed_at = self.robot.gripper_opening()
             self.robot.open_gripper()
             self._open_force, self._stage = f, "opening"
         if self._stage in ("opening", "staying"):
@@ -119,9 +131,23 @@ class ReleaseAndRetract(PhaseBehaviour):
             if self.robot.now() - self._open_done_at < STAY_TIME:
                 self.feedback_message = "checking that the object stays"
                 return Status.RUNNING
+            if self.config.retouch:
+                self.robot.close_gripper()
+                self._stage, self._retouch_at, self._touching_since, self._openings = "retouch", self.robot.now(), None, []
+                self._regrip = []
+            else:
+                self._stage = "leaving"
+        if self._stage == "retouch":
+            return self._retouch(tactile)
+        if self._stage == "reopening":
+            if not self.robot.gripper_is_open():
+                self.feedback_message = "opening the gripper again"
+                return Status.RUNNING
+            self._stage = "leaving"
+        if self._stage == "leaving":
             dist = float(self.param("retreat_distance"))
-            if dist > 0:
-                self.execute(retreat_plan(self.robot.kinematics, q, dist, self.config.retreat_speed))
+            if dist > 0 and not self._retreat(q, dist, self.config.retreat_speed):
+                return self.fail(*self._error)
             self._stage = "retracting"
         if self._moving:
             state, why = self.robot.motion_state()
@@ -134,6 +160,82 @@ class ReleaseAndRetract(PhaseBehaviour):
         self.result().success = True
         self.feedback_message = "released and retracted"
         return Status.SUCCESS
+
+    def _retreat(self, q, distance: float, speed: float) -> bool:
+        """Start moving G up; False (with ``_error`` set) when no such motion can be planned."""
+        try:
+            self.execute(retreat_plan(self.robot.kinematics, q, distance, speed))
+            return True
+        except MotionError as exc:
+            self._error = (from_exception(exc), f"no upward motion from here: {exc}")
+            return False
+
+    def _retouch(self, tactile) -> Status:
+        """Close the fingers on the object again once it had time to tip: they must stop where they
+        held it before opening (within RETOUCH_TOLERANCE), else it moved or fell: fail, holding
+        whatever they caught. A gripper that reports no opening is judged by the pads' touch."""
+        now = self.robot.now()
+        opening = self.robot.gripper_opening()
+        self._openings.append((now, opening))
+        if opening is None or self._closed_at is None:
+            touching = self._touching(tactile)
+            settled = touching and (self._touching_since is not None and now - self._touching_since >= RETOUCH_SETTLE)
+            self._touching_since = (self._touching_since or now) if touching else None
+        else:
+            old = [o for t, o in self._openings if now - t >= RETOUCH_SETTLE]
+            settled = bool(old) and abs(old[-1] - opening) < 2e-4
+        if not settled:
+            if now - self._retouch_at > RETOUCH_TIMEOUT:
+                return self.fail(FailureCode.OBJECT_MOVED, "the re-closing fingers found nothing where the object "
+                                                           "stood: it fell after the release")
+            self.feedback_message = "re-touching the object"
+            return Status.RUNNING
+        if opening is not None and self._closed_at is not None:
+            moved = self._closed_at - opening
+            self.result().retouch_offset = float(moved)
+            if moved > RETOUCH_TOLERANCE:
+                return self.fail(FailureCode.OBJECT_MOVED, f"the re-closing fingers stopped {1000 * moved:.1f} mm "
+                                                           "narrower than they held the object: it moved or fell "
+                                                           "after the release")
+        elif not self._touching(tactile):
+            return self.fail(FailureCode.OBJECT_MOVED, "the re-closing pads found nothing: the object fell after the release")
+        if (est := self._stay_estimator()) is not None:
+            q = self.robot.joint_positions()
+            R_WG = self.robot.kinematics.tcp_pose(q)[:3, :3]
+            mocap = self.robot.mocap() if est.needs_mocap else None
+            self._regrip.append(Observation(np.asarray(tactile, dtype=float), R_WG, self.contact.free_wrench if est.needs_wrench else None, now, mocap,
+                                            self.robot.pad_layout))
+            if len(self._regrip) < STAY_FRAMES:
+                self.feedback_message = "re-estimating the standing object"
+                return Status.RUNNING
+            again = window_estimate(est, self._regrip, self.config.estimate_max_jump)
+            if again.ok:
+                tilt = float(np.arccos(np.clip((R_WG @ again.z_p_G) @ Z, -1.0, 1.0)))
+                self.result().stay_tilt = tilt
+                if tilt > self.config.stay_tilt:
+                    return self.fail(FailureCode.OBJECT_MOVED, f"re-estimated after the release, the placing normal is "
+                                                               f"{tilt:.2f} rad from vertical (> {self.config.stay_tilt}): "
+                                                               "the object fell over; it is held again")
+        self.robot.open_gripper()
+        self._stage = "reopening"
+        self.feedback_message = "the object stood still: opening again"
+        return Status.RUNNING
+
+    def _stay_estimator(self):
+        """The run's estimator if it can judge a re-gripped object (it reads the pads or the
+        motion capture; an F/T-only one cannot: the table carries the object), else None."""
+        e = self.get("estimate")
+        if e is None or not e.ok:
+            return None
+        est = next((v for v in self._cache.values() if v.name == e.estimator), None)
+        if est is None or not (est.needs_tactile or est.needs_mocap):
+            return None
+        return est
+
+    def _touching(self, tactile) -> bool:
+        """Both pads loaded beyond their free-air reference (no opening reported)."""
+        change = np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1) - np.asarray(self.contact.reference)
+        return bool(np.all(change > TOUCH_CHANGE))
 
     def _unloaded(self, tactile, f) -> bool:
         if f is not None and self.weight is not None:
@@ -165,3 +267,4 @@ class ReleaseAndRetract(PhaseBehaviour):
         if self.contact.force_change is None:
             return None  # no F/T: the accepted contact (touch that persisted) is all the evidence there is
         return f"the object's weight ({self.contact.weight} N) is below what the wrist resolves: support cannot be checked"
+

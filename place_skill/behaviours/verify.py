@@ -41,6 +41,9 @@ RELOWER_TRAVEL = 0.02  # m the object is lowered again when a pivot lifted it of
 GUIDE_RADIUS = 0.005  # m: closer than this to the contact point, G gives no pivot direction
 WIGGLE = 0.003  # m G slides each way along the pad plane before the contact is located
 WIGGLE_SPEED = 0.01  # m/s
+PIVOT_CHUNK = np.radians(2.0)  # rad turned between two force corrections
+PIVOT_COMPLIANCE = 1e-4  # m the pivot point rises per N of table force above MEASURE_FORCE
+MAX_RISE = 0.0015  # m of correction per chunk at most
 
 
 class VerifyAndCorrect(PhaseBehaviour):
@@ -167,17 +170,34 @@ class VerifyAndCorrect(PhaseBehaviour):
         r.corrections += 1
         return self._pivot(q, +1, self.config.max_pivot)
 
-    def _pivot(self, q: np.ndarray, sense: int, angle: float) -> Status:
+    def _pivot(self, q: np.ndarray, sense: int, budget: float, rise: float = 0.0) -> Status:
+        """Start one chunk of the pivot (PIVOT_CHUNK rad, raised by ``rise`` m); ``budget`` rad are
+        left in this sense after it."""
+        chunk = min(PIVOT_CHUNK, budget)
         try:
-            traj = pivot_path(self.robot.kinematics, q, self._P0, sense * self._n, angle, self.config.pivot_speed)
+            traj = pivot_path(self.robot.kinematics, q, self._P0, sense * self._n, chunk, self.config.pivot_speed,
+                              step=chunk / 2, min_angle=chunk / 2, rise=rise)
         except (MotionError, ValueError) as exc:
             return self.fail(from_exception(exc) if isinstance(exc, MotionError) else FailureCode.INTERNAL_ERROR,
                              f"corrective pivot not possible: {exc}")
-        self._sense = sense
+        self._P0 = self._P0 + np.array([0.0, 0.0, rise])  # the turn goes on about the raised point
+        self._sense, self._budget = sense, budget - chunk
         self.execute(traj)
         self._stage = "pivoting"
         self.feedback_message = "pivoting about the contact"
         return Status.RUNNING
+
+    def _next_chunk(self, q: np.ndarray, dload: float) -> Status:
+        """After a chunk: regulate the table force towards MEASURE_FORCE by raising or lowering the
+        pivot point (an error in P's place turns into a vertical push as the object turns: 6 mm
+        across 0.3 rad press 1.8 mm into the table, ~18 N, measured), then turn on."""
+        rise = float(np.clip((-dload - MEASURE_FORCE) * PIVOT_COMPLIANCE, -MAX_RISE, MAX_RISE))
+        if self._budget > 1e-6:
+            return self._pivot(q, self._sense, self._budget, rise)
+        if self._sense > 0:  # no face on G's side: turn back past the start and as far the other way
+            return self._pivot(q, -1, self._turned(q) + self.config.max_pivot, rise)
+        return self.fail(FailureCode.TILT_UNCORRECTED,
+                         f"pivoted {np.degrees(self.config.max_pivot):.0f} deg either way without a face landing")
 
     def _turned(self, q: np.ndarray) -> float:
         """rad between G now and G at the contact."""
@@ -229,10 +249,8 @@ class VerifyAndCorrect(PhaseBehaviour):
             self.execute(descent_plan(self.robot.kinematics, q, RELOWER_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
             self._stage, self._pressing = "measure", True
             return Status.RUNNING
-        if state is MotionState.DONE and self._sense > 0:  # no face on G's side: the other way
-            return self._pivot(q, -1, turned + self.config.max_pivot)
         if state is MotionState.DONE:
-            return self.fail(FailureCode.TILT_UNCORRECTED, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg either way without a face landing")
+            return self._next_chunk(q, dload)
         return self.fail(FailureCode.MOTION_FAILED, f"pivot {state.value}: {why}")
 
     def _passed_start(self, q: np.ndarray) -> bool:
