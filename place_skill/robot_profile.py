@@ -6,6 +6,9 @@ Sections (every error names the file and the field):
                   (relative to the profile), ``remove_links`` (e.g. the robot's own hand), and
                   ``gripper: {model, attach_link, xyz, rpy}`` (our gripper; omit if the URDF has it)
 ``sensor``        the sensor profile of the pads (``estimators/sensors``)
+``models``        optional: the learned estimators' models for this robot, a folder of
+                  ``tactile.pt``, ``tactile_ft.pt``, ``ft.pt`` (a name: ``estimators/models/<name>``;
+                  else a path relative to the profile); default: the package's (trained on TIAGo)
 ``planning``      ``joints`` (chain order), ``acceleration`` per joint, optional ``velocity`` overrides,
                   ``velocity_scale``, optional ``lift_joint`` (descent axis), ``tcp_frame``, ``wrist_frame``,
                   ``max_descent_speed`` (m/s)
@@ -32,7 +35,8 @@ from motion.description import assemble_urdf, robots_dir
 from motion.kinematics import RobotModel
 
 DEFAULT_ROBOT = "tiago"
-_SECTIONS = {"name", "summary", "description", "sensor", "planning", "gripper", "scenario", "ros"}
+_SECTIONS = {"name", "summary", "description", "sensor", "models", "planning", "gripper", "scenario", "ros"}
+LEARNED = ("tactile", "tactile_ft", "ft")  # the estimators whose model a profile may choose
 
 
 class RobotProfileError(ValueError):
@@ -108,6 +112,13 @@ class RobotProfile:
     scenario: ScenarioSpec | None
     ros: RosNames
     source: str
+    models: Path | None = None
+
+    def estimator_kwargs(self) -> dict:
+        """``PlaceConfig.estimator_kwargs`` that load this robot's models (empty: the defaults)."""
+        if self.models is None:
+            return {}
+        return {v: {"model": str(self.models / f"{v}.pt")} for v in LEARNED if (self.models / f"{v}.pt").is_file()}
 
     @property
     def sensor(self) -> SensorProfile:
@@ -281,7 +292,23 @@ def parse_robot_profile(doc: Mapping, where: str, base_dir: Path | None = None) 
         name, str(top.get("summary", "")), src, gmodel, attach, xyz, rpy, remove, sensor, joints, dict(acc), dict(vel),
         pl.number("velocity_scale", 0.01, 1.0, 1.0), lift, pl.text("tcp_frame"), pl.text("wrist_frame"),
         pl.number("max_descent_speed", 1e-3, 0.5), grip, _parse_scenario(top, len(joints)), names, where,
+        _models_dir(top, base_dir),
     )
+
+
+def _models_dir(top: _Section, base_dir: Path | None) -> Path | None:
+    raw = top.get("models", None)
+    if raw is None:
+        return None
+    if not isinstance(raw, str) or not raw:
+        top.fail("models", "must be a folder name or path")
+    if "/" not in raw:
+        path = Path(str(resources.files("estimators") / "models" / raw))
+    else:
+        path = (base_dir / raw) if base_dir is not None and not Path(raw).is_absolute() else Path(raw)
+    if not path.is_dir():
+        top.fail("models", f"folder {path} does not exist (make models ROBOT=<name> writes it)")
+    return path
 
 
 def builtin_robots() -> list[str]:

@@ -95,6 +95,11 @@ def run_episode(
     bot = PybulletRobot(world)
     bot.set_grip_force(min(spec.grip_force, world.profile.gripper.max_grip_force))
     name = perturbed(estimator, perturb_estimate) if perturb_estimate else estimator
+    kwargs = config.pop("estimator_kwargs", None)
+    kwargs = world.profile.estimator_kwargs() if kwargs is None else kwargs  # the robot's models, if it has its own
+    if name != estimator and estimator in kwargs:
+        kwargs = {**kwargs, name: kwargs[estimator]}
+    config["estimator_kwargs"] = kwargs
     if build_tree is None:
         root = create_place_by_touch(namespace=namespace, estimator=name, estimator_cache=estimator_cache, **config)
     else:
