@@ -26,14 +26,16 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 from fakes import Q_PLACE, line_image  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from motion.description import ARM_JOINTS  # noqa: E402
+from apps.ros_skill import PlaceSkillNode  # noqa: E402
+from place_skill.robot_profile import load_robot_profile  # noqa: E402
 from place_skill.ros.conversions import pad_to_image  # noqa: E402
-from place_skill.ros.skill_node import PlaceSkillNode  # noqa: E402
+
+ARM_JOINTS = load_robot_profile("tiago").joints
 
 
 def main(runs: int = 30) -> None:
     rclpy.init()
-    skill = PlaceSkillNode()
+    skill = PlaceSkillNode()  # in this process: its tick timer and the publisher share one executor
     skill.set_parameters([rclpy.parameter.Parameter("estimator", value="tactile")])
     pub_node = rclpy.create_node("latency_publisher")
     pj = pub_node.create_publisher(JointState, "/joint_states", qos_profile_sensor_data)
@@ -64,6 +66,7 @@ def main(runs: int = 30) -> None:
         res = None
         while time.time() - t0 < 5:
             res = bb.get("/place_by_touch/result") if bb.exists("/place_by_touch/result") else None
+            res = res.to_dict() if res is not None else None
             if res and res.get("estimated_at") is not None:
                 break
             time.sleep(0.0005)
@@ -71,8 +74,7 @@ def main(runs: int = 30) -> None:
             failed += 1
         else:  # estimate written minus the arrival of the (older) pad image it was computed from
             lat.append(res["estimated_at"] - skill.robot.last_tactile_arrival)
-        skill.stop_motion()
-        bb.set("/place_by_touch/result", None)
+        skill.cancel("bench: next run")
         time.sleep(0.05)
     lat = np.array(lat) * 1e3
     print(f"tactile arrival -> estimate on the blackboard over {runs} runs: median {np.median(lat):.2f} ms  "

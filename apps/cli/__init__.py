@@ -46,6 +46,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     as_json = "--json" in argv
     try:
+        if argv[:1] == ["ros"] and argv[1:2] in (["skill"], ["sim"]):  # node arguments are ROS's, not ours
+            return ros.run_node(argv[1], argv[2:])
         args = build_parser().parse_args(argv)
         return int(args.func(args) or 0)
     except UserError as exc:

@@ -32,19 +32,23 @@ def add_parser(sub) -> None:
 
 
 def _run_node(a: argparse.Namespace) -> int:
-    args = list(a.ros_args)
-    if any(x in ("-h", "--help") for x in args):
+    return run_node(a.node, list(a.ros_args))
+
+
+def run_node(node: str, args: list[str]) -> int:
+    """Run node ``skill`` or ``sim`` with ROS arguments (``--ros-args -p name:=value ...``)."""
+    if any(x in ("-h", "--help") for x in args[:1]) or args[:2] in (["--ros-args", "-h"], ["--ros-args", "--help"]):
         from apps.ros_parameters import help_text
 
-        print(help_text(a.node))
+        print(help_text(node))
         return 0
     if args and args[0] != "--ros-args":
         raise UserError(f"argument ros_args: node arguments go after --ros-args (e.g. --ros-args -p estimator:=pca), got {args[0]!r}")
-    if a.node == "skill":
+    if node == "skill":
         from apps.ros_skill import main
     else:
         from apps.ros_sim import main
-    return main(args or None)
+    return main(["place-by-touch", *args])
 
 
 def _run_client(a: argparse.Namespace) -> int:

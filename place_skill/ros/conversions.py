@@ -11,27 +11,31 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from motion.trajectory import JointTrajectory as Trajectory
 
 
-def image_to_pad(msg: Image) -> np.ndarray:
-    """32FC1 16x16 Image -> (16, 16) float32. Raises ValueError on another encoding or size."""
+def image_to_pad(msg: Image, rows: int, columns: int) -> np.ndarray:
+    """32FC1 ``rows`` x ``columns`` Image -> (rows, columns) float32. Raises ValueError (with the
+    reason) on another encoding, size or row step."""
     if msg.encoding != "32FC1":
         raise ValueError(f"pad image encoding must be 32FC1, got {msg.encoding!r}")
-    if (msg.height, msg.width) != (16, 16):
-        raise ValueError(f"pad image must be 16x16, got {msg.height}x{msg.width}")
+    if (msg.height, msg.width) != (rows, columns):
+        raise ValueError(f"pad image must be {rows}x{columns} (the sensor profile's layout), got {msg.height}x{msg.width}")
+    if msg.step != 4 * columns:
+        raise ValueError(f"pad image row step must be {4 * columns} bytes, got {msg.step}")
     a = np.frombuffer(bytes(msg.data), dtype="<f4" if not msg.is_bigendian else ">f4")
-    if a.size != 256:
-        raise ValueError(f"pad image has {a.size} values, expected 256")
-    return a.reshape(16, 16).astype(np.float32)
+    if a.size != rows * columns:
+        raise ValueError(f"pad image has {a.size} values, expected {rows * columns}")
+    return a.reshape(rows, columns).astype(np.float32)
 
 
 def pad_to_image(pad: np.ndarray, stamp, frame_id: str) -> Image:
+    pad = np.ascontiguousarray(pad, dtype="<f4")
     msg = Image()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
-    msg.height = msg.width = 16
+    msg.height, msg.width = (int(n) for n in pad.shape)
     msg.encoding = "32FC1"
     msg.is_bigendian = 0
-    msg.step = 16 * 4
-    msg.data = np.ascontiguousarray(pad, dtype="<f4").tobytes()
+    msg.step = 4 * int(pad.shape[1])
+    msg.data = pad.tobytes()
     return msg
 
 

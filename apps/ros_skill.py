@@ -1,0 +1,336 @@
+"""The PlaceByTouch skill as a ROS 2 node (``place-by-touch ros skill``).
+
+* The tree is built and set up once, at start-up (estimator loaded, planning thread started); a
+  run only resets the blackboard's outputs, so starting never races the sensor streams, and a phase
+  that finds no fresh data waits for it (``sensor_wait``) before failing.
+* ``~/place`` (``place_by_touch_interfaces/action/PlaceByTouch``): goal = estimator + parameter
+  overrides for this run; feedback = phase, elapsed time, estimate and confidence, contact height;
+  result = success, failure code and message, placing normal, angles, phase times. Cancelling
+  preempts the tree and commands a hold at once (in the cancel callback), then answers CANCELED.
+* ``~/start`` and ``~/cancel`` (std_srvs/Trigger): the same without the action, results as JSON on
+  ``~/result`` (latched). ``~/tree`` (std_msgs/String, latched): JSON snapshot on every status change.
+  ``diagnostics``: tree state, last failure, stream ages, why pad images were rejected.
+* One SingleThreadedExecutor: every callback is short (planning runs on the tree's worker thread,
+  the goal's execute callback is a coroutine that awaits the run's end). rclpy's
+  MultiThreadedExecutor was measured to starve the sensor callbacks here (696 of ~4,000 messages
+  delivered in 40 s, gaps up to 2 s, on 2 cores), so it is not used.
+* Time: everything runs on the node's clock, i.e. the simulator's ``/clock`` under use_sim_time.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+
+import numpy as np
+import py_trees
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from py_trees.common import Access, Status
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.node import Node
+from rclpy.parameter import parameter_value_to_python
+from rclpy.task import Future
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from apps import ros_parameters
+from place_skill.config import BLACKBOARD_PARAMETERS, CARTESIAN_SPEED_LIMIT, DEFAULT_NAMESPACE, validate_parameter
+from place_skill.ports import OUTPUTS, read_result
+from place_skill.robot_profile import load_robot_profile
+from place_skill.ros.robot import RosRobot, RosTopics
+from trees import create_place_by_touch
+
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+REJECTION_MEMORY = 5.0  # s a rejected pad image keeps the diagnostics at WARN
+TIMEOUT_KEYS = ("estimate_timeout", "align_timeout", "lower_timeout", "verify_timeout", "release_timeout")
+
+
+def _action_type():
+    """The generated action type, or None when the interface package was not built (make interfaces)."""
+    try:
+        from place_by_touch_interfaces.action import PlaceByTouch
+
+        return PlaceByTouch
+    except ImportError:
+        return None
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray | np.generic):
+        return o.tolist()
+    return str(o)
+
+
+class PlaceSkillNode(Node):
+    def __init__(self, name: str = "place_by_touch_skill", namespace: str = DEFAULT_NAMESPACE):
+        super().__init__(name)
+        self.bb_namespace = namespace
+        self.prm = ros_parameters.declare(self, "skill")
+        if (why := validate_parameter("estimator", self.prm["estimator"])) is not None:
+            raise ValueError(f"parameter 'estimator': {why}")
+        profile = load_robot_profile(self.prm["robot"])
+        layout = None
+        if self.prm["sensor"]:
+            from estimators.sensor_profile import load_sensor_profile
+
+            layout = load_sensor_profile(self.prm["sensor"]).layout
+        topics = RosTopics.for_profile(profile, **{k: self.prm[f"topics.{k}"] for k in RosTopics.__dataclass_fields__})
+        self.robot = RosRobot(self, profile, topics, self.prm["sensor_max_age"], layout)
+        m = self.robot.kinematics
+        self.max_descent_speed = float(m.limits.velocity[m.lift_index]) if m.lift_index is not None else CARTESIAN_SPEED_LIMIT
+        self._writer = py_trees.blackboard.Client(name="ros_parameters", namespace=namespace)
+        for k in (*BLACKBOARD_PARAMETERS, *OUTPUTS):
+            self._writer.register_key(k, access=Access.WRITE)
+        self._push({})
+        self.add_on_set_parameters_callback(self._on_set)
+        # the tree, once: estimator loaded and planning thread started here, not in a callback
+        self.root = create_place_by_touch(namespace=namespace, robot=self.robot, clock=self.robot.now,
+                                          sensor_wait=self.prm["sensor_wait"], estimator_kwargs=profile.estimator_kwargs(),
+                                          **{k: self.prm[k] for k in TIMEOUT_KEYS})
+        py_trees.trees.setup(self.root, robot=self.robot)
+        self._lock = threading.RLock()
+        self.running, self._run, self._t_start = False, 0, 0.0
+        self._goal, self._done_future, self._feedback_at = None, None, 0.0
+        self.last_result: dict | None = None
+        self._snapshot = ""
+        services = ReentrantCallbackGroup()
+        self.result_pub = self.create_publisher(String, "~/result", LATCHED)
+        self.tree_pub = self.create_publisher(String, "~/tree", LATCHED)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "diagnostics", 10)
+        self.create_service(Trigger, "~/start", self._on_start, callback_group=services)
+        self.create_service(Trigger, "~/cancel", self._on_cancel, callback_group=services)
+        self.action_type = _action_type()
+        if self.action_type is not None:
+            self._server = ActionServer(self, self.action_type, "~/place", execute_callback=self._execute,
+                                        goal_callback=self._on_goal, cancel_callback=self._on_cancel_goal,
+                                        callback_group=services)
+        else:
+            self.get_logger().warning("place_by_touch_interfaces is not built (make interfaces): no ~/place action, only ~/start")
+        self.create_timer(1.0 / self.prm["tree_rate"], self._tick, callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_timer(1.0, self._diagnostics, callback_group=services)
+        self._publish_tree()
+        self.get_logger().info(f"ready: robot {profile.name}, estimator {self.prm['estimator']}; "
+                               "send a goal to ~/place (or call ~/start)")
+
+    # -- parameters -------------------------------------------------------------------------
+    def _on_set(self, params) -> SetParametersResult:
+        table = ros_parameters.table("skill")
+        checked = {}
+        for prm in params:
+            if prm.name not in table:
+                continue
+            try:
+                value = table[prm.name].coerce(prm.value)
+            except ValueError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            if prm.name in BLACKBOARD_PARAMETERS and (why := self._check(prm.name, value)) is not None:
+                return SetParametersResult(successful=False, reason=why)
+            checked[prm.name] = value
+        self.prm.update(checked)
+        if not self.running:
+            self._push({})
+        return SetParametersResult(successful=True)
+
+    def _check(self, name: str, value) -> str | None:
+        return validate_parameter(name, value, self.max_descent_speed)
+
+    def _push(self, overrides: dict) -> None:
+        for k in BLACKBOARD_PARAMETERS:
+            self._writer.set(k, overrides.get(k, self.prm[k]))
+
+    def _overrides(self, parameters) -> dict:
+        """rcl_interfaces/Parameter[] of a goal -> checked values; raises ValueError with the reason."""
+        table, out = ros_parameters.table("skill"), {}
+        for p in parameters:
+            if p.name not in BLACKBOARD_PARAMETERS:
+                raise ValueError(f"goal parameter {p.name!r} cannot be set per goal; allowed: {', '.join(BLACKBOARD_PARAMETERS)}")
+            value = table[p.name].coerce(parameter_value_to_python(p.value))
+            if (why := self._check(p.name, value)) is not None:
+                raise ValueError(why)
+            out[p.name] = value
+        return out
+
+    # -- runs -------------------------------------------------------------------------------
+    def begin(self, estimator: str = "", parameters=()) -> tuple[int | None, str]:
+        """Start a run (node parameters, then the goal's). Returns (run id, message); id None if refused."""
+        with self._lock:
+            if self.running:
+                return None, "busy: a placing run is in progress"
+            try:
+                overrides = self._overrides(parameters)
+                if estimator:
+                    if (why := self._check("estimator", estimator)) is not None:
+                        raise ValueError(why)
+                    overrides["estimator"] = estimator
+            except ValueError as exc:
+                return None, str(exc)
+            for k in OUTPUTS:
+                self._writer.set(k, None)
+            self._push(overrides)
+            self.running, self._t_start = True, self.robot.now()
+            self._run += 1
+            msg = f"placing with estimator {self._writer.get('estimator')}"
+            self.get_logger().info(msg)
+            return self._run, msg
+
+    def cancel(self, reason: str) -> bool:
+        """Preempt the running tree (its phases stop the robot) and command a hold. True if a run was cancelled."""
+        with self._lock:
+            was = self.running
+            if was:
+                self.root.stop(Status.INVALID)
+                self.robot.stop()
+                self._finish(Status.INVALID, reason)
+            return was
+
+    def _finish(self, status: Status, reason: str = "") -> None:
+        res = (read_result(self.bb_namespace) or None)
+        res = res.to_dict() if res is not None else {}
+        res["tree_status"] = status.name
+        if status is Status.INVALID:
+            res.update(success=False, failure_code="preempted", failure_message=reason)
+        self.last_result = res
+        self.running = False
+        self.result_pub.publish(String(data=json.dumps(res, default=_json_default)))
+        text = f"run finished: {status.name} {res.get('failure_code') or ''} {res.get('failure_message') or ''}".rstrip()
+        if res.get("success"):  # (rclpy ties a severity to the call site: two calls, not one)
+            self.get_logger().info(text)
+        else:
+            self.get_logger().error(text)
+        self._publish_tree()
+        if self._done_future is not None and not self._done_future.done():
+            self._done_future.set_result(True)
+
+    def _tick(self) -> None:
+        try:
+            self._tick_once()
+        except Exception as exc:  # a bug must not stop the executor (and with it every hold command)
+            self.get_logger().error(f"tick failed: {type(exc).__name__}: {exc}")
+            self.robot.stop()
+            with self._lock:
+                if self.running:
+                    self.running = False
+                    self.last_result = {"success": False, "failure_code": "internal_error", "failure_message": str(exc)}
+                    if self._done_future is not None and not self._done_future.done():
+                        self._done_future.set_result(True)
+
+    def _tick_once(self) -> None:
+        with self._lock:
+            if not self.running:
+                return
+            self.root.tick_once()
+            self._publish_tree()
+            if self.root.status in (Status.SUCCESS, Status.FAILURE):
+                self._finish(self.root.status)
+            else:
+                self._feedback()
+
+    def stop_motion(self) -> None:
+        """On a signal: cancel a run, and hold the arm in every case."""
+        self.cancel("the skill node is shutting down")
+        self.robot.stop()
+
+    # -- Trigger compatibility --------------------------------------------------------------
+    def _on_start(self, request, response):
+        run, response.message = self.begin()
+        response.success = run is not None
+        return response
+
+    def _on_cancel(self, request, response):
+        response.success = self.cancel("cancelled through ~/cancel")
+        response.message = "run cancelled, arm holding" if response.success else "no run in progress"
+        return response
+
+    # -- action -----------------------------------------------------------------------------
+    def _on_goal(self, goal) -> GoalResponse:
+        return GoalResponse.REJECT if self.running else GoalResponse.ACCEPT
+
+    def _on_cancel_goal(self, goal_handle) -> CancelResponse:
+        self.cancel("cancelled by the action client")  # stop now, not at the execute loop's next poll
+        return CancelResponse.ACCEPT
+
+    async def _execute(self, goal_handle):
+        """A coroutine on the single-threaded executor: it waits for the run's end without
+        holding a thread; the tick publishes the feedback."""
+        from apps.ros_action import result_message
+
+        A = self.action_type
+        run, why = self.begin(goal_handle.request.estimator, goal_handle.request.parameters)
+        if run is None:
+            goal_handle.abort()
+            return A.Result(success=False, failure_code="preempted" if why.startswith("busy") else "bad_parameter",
+                            failure_message=why)
+        self._goal, self._feedback_at = goal_handle, -1e9
+        self._done_future = Future()
+        await self._done_future
+        self._goal = None
+        res = self.last_result or {}
+        if goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        elif res.get("success"):
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        return result_message(A, res)
+
+    def _feedback(self) -> None:
+        from apps.ros_action import feedback_message
+
+        g = self._goal
+        now = self.robot.now()
+        if g is None or now - self._feedback_at < 1.0 / self.prm["feedback_rate"]:
+            return
+        self._feedback_at = now
+        g.publish_feedback(feedback_message(self.action_type, self.root, self.bb_namespace, now - self._t_start))
+
+    # -- introspection ----------------------------------------------------------------------
+    def _publish_tree(self) -> None:
+        snap = json.dumps({
+            "status": self.root.status.name, "running": self.running,
+            "tip": self.root.tip().name if self.root.tip() is not None else None,
+            "phases": [{"name": c.name, "status": c.status.name} for c in self.root.children],
+        })
+        if snap != self._snapshot:
+            self._snapshot = snap
+            self.tree_pub.publish(String(data=snap))
+
+    def _diagnostics(self) -> None:
+        st = DiagnosticStatus(name=f"{self.get_name()}: skill", hardware_id="place_by_touch")
+        tip = self.root.tip().name if self.root.tip() is not None else ""
+        status = self.root.status.name
+        st.level, st.message = DiagnosticStatus.OK, "running" if self.running else "idle"
+        if self.last_result and not self.last_result.get("success") and not self.running:
+            st.level = DiagnosticStatus.ERROR
+            st.message = f"last run failed: {self.last_result.get('failure_code')}: {self.last_result.get('failure_message')}"
+        r = self.robot
+        if r.rejected is not None and r.rejected_at is not None and r.now() - r.rejected_at < REJECTION_MEMORY:
+            st.level = max(st.level, DiagnosticStatus.WARN)
+            st.message = f"pad image rejected: {r.rejected}"
+        st.values = [KeyValue(key="tree_status", value=status), KeyValue(key="running_behaviour", value=tip),
+                     KeyValue(key="estimator", value=str(self._writer.get("estimator")))]
+        for key in ("joints", "left", "right", "wrench", "mocap"):
+            age = r.age(key)
+            st.values.append(KeyValue(key=f"age.{key}", value="never" if age is None else f"{age:.3f}"))
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self.diag_pub.publish(arr)
+
+
+def main(args=None) -> int:
+    from apps.ros_spin import init_without_signals, spin_until_signal
+
+    init_without_signals(args)
+    try:
+        node = PlaceSkillNode()
+    except Exception as exc:
+        import sys
+
+        print(f"error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    return spin_until_signal(node, on_stop=node.stop_motion, threads=1)
