@@ -59,6 +59,9 @@ class LocalBackend:
             raise ValueError("workers must be >= 1")
         self.workers, self.retries = workers, retries
 
+    def describe(self) -> dict:
+        return {"name": "local", "workers": self.workers}
+
     def map_unordered(self, fn: Callable, tasks: Sequence) -> Iterator[tuple[int, object]]:
         if self.workers == 1:
             for i, t in enumerate(tasks):
@@ -90,7 +93,14 @@ class LocalBackend:
 
 
 class RayBackend:
-    def __init__(self, address: str | None = None, cpus_per_task: float = 1.0, retries: int = 1):
+    """Tasks as Ray tasks: a local one-node Ray on loopback, or a running cluster at `address`.
+
+    `node_ip` is the address this driver announces to the cluster (Ray's `_node_ip_address`); on a
+    loopback cluster it must be the head's address (127.0.0.1 itself is rewritten by Ray, so a
+    loopback cluster uses e.g. 127.0.0.2 for the head, see README)."""
+
+    def __init__(self, address: str | None = None, cpus_per_task: float = 1.0, retries: int = 1,
+                 node_ip: str | None = None):
         try:
             import ray
         except ImportError as exc:
@@ -98,14 +108,25 @@ class RayBackend:
         if not cpus_per_task > 0:
             raise ValueError("cpus_per_task must be positive")
         self.ray, self.address, self.cpus, self.retries = ray, address, cpus_per_task, retries
+        self.node_ip = node_ip or (None if address else "127.0.0.1")
 
     def _init(self) -> None:
         ray = self.ray
         if ray.is_initialized():
             return
+        # a local Ray stays on loopback (no cluster traffic leaves this machine)
         kw = {"address": self.address} if self.address else {"num_cpus": os.cpu_count()}
+        if self.node_ip:
+            kw["_node_ip_address"] = self.node_ip
         runtime_env = {"env_vars": {"OMP_NUM_THREADS": "1"}}
         ray.init(**kw, include_dashboard=False, log_to_driver=False, runtime_env=runtime_env, ignore_reinit_error=True)
+
+    def describe(self) -> dict:
+        """Name, address and the cluster's alive nodes and CPUs (starts Ray if needed)."""
+        self._init()
+        nodes = [n for n in self.ray.nodes() if n.get("Alive")]
+        return {"name": "ray", "address": self.address or "local", "nodes": len(nodes),
+                "cpus": sum(n.get("Resources", {}).get("CPU", 0) for n in nodes), "cpus_per_task": self.cpus}
 
     def map_unordered(self, fn: Callable, tasks: Sequence) -> Iterator[tuple[int, object]]:
         ray = self.ray
@@ -124,9 +145,10 @@ class RayBackend:
                     yield i, TaskFailure(f"{reason}: {str(exc).splitlines()[0][:200]}", self.retries + 1)
 
 
-def make_backend(name: str = "local", workers: int = 1, address: str | None = None, cpus_per_task: float = 1.0):
+def make_backend(name: str = "local", workers: int = 1, address: str | None = None, cpus_per_task: float = 1.0,
+                 node_ip: str | None = None):
     if name == "local":
         return LocalBackend(workers)
     if name == "ray":
-        return RayBackend(address, cpus_per_task)
+        return RayBackend(address, cpus_per_task, node_ip=node_ip)
     raise ValueError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}")

@@ -40,8 +40,9 @@ def test_full_success_path_checks_what_it_reports():
     r = result()
     assert r.success and r.failure_code is None and r.touched_table and r.strategy == "estimate"
     assert set(r.phase_times) == {"estimate", "align", "lower", "verify", "release"}
-    assert r.residual_tilt == 0.0 and len(r.contact_tilts) == 1 and r.contact_tilts[0] < 0.05
-    assert robot.opened_at is not None
+    assert r.residual_tilt is None and r.contact_tilts == []  # verify_contact is off by default
+    assert robot.opened_at is not None and robot.closed == 1  # released, re-touched, released again
+    assert r.retouch_offset == pytest.approx(0.0)
     # after the alignment the estimated placing normal pointed up (in the pose before the pivot)
     est = read(NS, "estimate")
     R_WG = robot.kinematics.tcp_pose(np.array(read(NS, "contact").q))[:3, :3]
@@ -330,7 +331,7 @@ def test_a_slip_during_the_alignment_fails_before_the_descent():
 
 def test_verify_measures_a_tilt_and_pivots_it_flat():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.12)
-    root = build(robot)
+    root = build(robot, verify_contact=True)
     assert tick_until_done(root, robot) is Status.SUCCESS, error()
     r = result()
     assert r.corrections == 1 and r.contact_tilts[0] == pytest.approx(0.12, abs=0.02) and r.residual_tilt == 0.0
@@ -338,7 +339,7 @@ def test_verify_measures_a_tilt_and_pivots_it_flat():
 
 def test_verify_fails_when_no_face_lands_within_the_pivot():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=1.0)  # never lands within max_pivot either way
-    root = build(robot, max_pivot=0.2)
+    root = build(robot, max_pivot=0.2, verify_contact=True)
     assert tick_until_done(root, robot) is Status.FAILURE
     assert error().code.value == "tilt_uncorrected" and error().phase == "verify" and robot.opened_at is None
 
@@ -376,3 +377,21 @@ def test_example_tree_never_retries_once_the_object_touched_the_table():
     assert check.update() is Status.FAILURE
     bb.set("result", PlaceResult("tactile", failure_code="bad_parameter", failed_phase="estimate"))
     assert check.update() is Status.FAILURE
+
+
+def test_an_object_gone_when_the_fingers_close_again_is_no_success():
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT)
+    robot.falls_when_released = True
+    root = build(robot)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    e = error()
+    assert e.code.value == "object_moved" and e.phase == "release" and "narrower" in e.message
+    assert not result().success and robot.closed == 1
+
+
+def test_without_the_retouch_the_release_ends_after_the_stay_check():
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT)
+    robot.falls_when_released = True  # unseen: nothing closes on the object again
+    root = build(robot, retouch=False)
+    assert tick_until_done(root, robot) is Status.SUCCESS
+    assert robot.closed == 0 and result().retouch_offset is None

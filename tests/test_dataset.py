@@ -9,20 +9,23 @@ import sys
 import numpy as np
 import pytest
 
+from sim_harness.backends import LocalBackend
 from sim_harness.collect import collect
 from sim_harness.dataset import ARRAYS, DatasetError, load_dataset
 
 
 @pytest.fixture(scope="module")
 def small():
-    return collect(["cylinder", "cuboid"], 12, workers=1, seed=7, progress=False)
+    return collect(["cylinder", "cuboid"], 12, backend=LocalBackend(1), seed=7, progress=False)
 
 
 def test_dataset_fields_shapes_and_protocol(small, tmp_path):
     assert len(small) == 12
     assert sorted(set(small.objects)) == ["cuboid", "cylinder"]
     for k, (shape, _) in ARRAYS.items():
-        assert small[k].shape == (12, *shape), k
+        if shape is not None:  # the rest depend on the robot (q) and the sensor's layout (tactile)
+            assert small[k].shape == (12, *shape), k
+    assert small["tactile"].shape == (12, 2, 16, 16) and small["q"].shape == (12, 8)
     t = small["tactile"]
     assert t.dtype == np.float32 and t.min() >= 0 and t.max() <= 1 and (t.max(axis=(1, 2, 3)) > 0.05).all()
     # ground truth is consistent: z_gt = R_WG R_GO z
@@ -58,7 +61,7 @@ def test_bad_dataset_files(tmp_path):
 def test_collect_cli_prints_one_json_object(tmp_path):
     out = tmp_path / "c.npz"
     r = subprocess.run(
-        [sys.executable, "-m", "place_skill.cli", "collect", "--objects", "cylinder", "--samples", "3",
+        [sys.executable, "-m", "apps.cli", "collect", "--objects", "cylinder", "--samples", "3",
          "--workers", "1", "--seed", "1", "--out", str(out), "--json"],
         capture_output=True, text=True, timeout=300,
     )
@@ -66,7 +69,13 @@ def test_collect_cli_prints_one_json_object(tmp_path):
     obj = json.loads(r.stdout)
     assert obj["samples"] == 3 and obj["path"] == str(out) and out.is_file()
     bad = subprocess.run(
-        [sys.executable, "-m", "place_skill.cli", "collect", "--objects", "teapot", "--samples", "3", "--out", str(out)],
+        [sys.executable, "-m", "apps.cli", "collect", "--objects", "teapot", "--samples", "3", "--out", str(out)],
         capture_output=True, text=True, timeout=300,
     )
     assert bad.returncode == 2 and "unknown object" in bad.stderr
+
+
+def test_collect_with_another_sensor_profile_records_its_layout():
+    d = collect(["cylinder"], 2, backend=LocalBackend(1), seed=3, progress=False, sensor="tactile_8x8")
+    assert d["tactile"].shape == (2, 2, 8, 8)
+    assert d.meta["sensor"]["name"] == "tactile_8x8"

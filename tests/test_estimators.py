@@ -11,6 +11,7 @@ from estimators.linefit import HoughEstimator, PCAEstimator
 from estimators.model_io import ModelFileError, default_model_path, load_model, save_model
 from estimators.network import PlacingNet, angular_loss, gram_schmidt
 from estimators.types import Observation, Status
+from estimators.sensor_profile import load_sensor_profile
 from motion.rotation import angular_error, axis_angle
 
 EYE = np.eye(3)
@@ -152,15 +153,20 @@ def test_shipped_models_load_and_estimate_recorded_samples(recorded):
         net, meta = load_model(default_model_path(variant), variant)
         assert meta["variant"] == variant and meta["metrics"]["epochs"] == 40
         est = estimators.create(variant)
-        e_v = []
+        e_v, refused = [], 0
         for i in range(len(recorded)):
             obs = Observation(recorded["tactile"][i], recorded["R_WG"][i], recorded["wrench"][i])
             e = est.estimate(obs)
-            assert e.ok, e.reason
+            if not e.ok:  # the plausibility gate may refuse a rare held-out pattern, never silently
+                assert e.status.value == "low_confidence" and e.reason
+                refused += 1
+                continue
             e_v.append(angular_error(recorded["R_WG"][i], e.R_GO, recorded["z_gt"][i]))
+        assert refused <= 2, variant
         errs[variant] = float(np.mean(e_v))
-    assert errs["tactile"] < 0.05 and errs["tactile_ft"] < 0.05
-    assert errs["ft"] > 2 * errs["tactile"]  # the paper's finding: F/T alone does not determine the axis
+    # realistic Myrmex model: Table I measured 0.11 / 0.09 rad on the held-out split
+    assert errs["tactile"] < 0.2 and errs["tactile_ft"] < 0.2
+    assert errs["ft"] > 3 * errs["tactile"]  # the paper's finding: F/T alone does not determine the axis
 
 
 def test_bad_model_files_are_refused_with_the_file_named(tmp_path):
@@ -172,15 +178,23 @@ def test_bad_model_files_are_refused_with_the_file_named(tmp_path):
         load_model(default_model_path("ft"), "tactile")
     with pytest.raises(ModelFileError, match="not found"):
         load_model(tmp_path / "none.pt")
+    myrmex = load_sensor_profile("myrmex_16x16")
     other = tmp_path / "other_size.pt"
-    save_model(PlacingNet("tactile"), other, {})
+    save_model(PlacingNet("tactile"), other, {}, myrmex.layout, myrmex.fingerprint())
     blob = torch.load(other, weights_only=True)
     blob["meta"]["input_shape"] = [2, 8, 8]
     torch.save(blob, other)
-    with pytest.raises(ModelFileError, match=r"expects input \[2, 8, 8\]"):
+    with pytest.raises(ModelFileError, match=r"input_shape \[2, 8, 8\] does not match the sensor layout \[2, 16, 16\]"):
         load_model(other)
+    unprofiled = tmp_path / "old.pt"
+    save_model(PlacingNet("tactile"), unprofiled, {}, myrmex.layout, myrmex.fingerprint())
+    blob = torch.load(unprofiled, weights_only=True)
+    del blob["meta"]["sensor"]
+    torch.save(blob, unprofiled)
+    with pytest.raises(ModelFileError, match="no sensor profile recorded"):
+        load_model(unprofiled)
     wrong = tmp_path / "wrong_arch.pt"
-    save_model(PlacingNet("tactile", stride=1), wrong, {})
+    save_model(PlacingNet("tactile", stride=1), wrong, {}, myrmex.layout, myrmex.fingerprint())
     blob = torch.load(wrong, weights_only=True)
     blob["meta"]["stride"] = 2
     torch.save(blob, wrong)

@@ -9,8 +9,12 @@ import sys
 
 import pytest
 
-from sim_harness.evaluate import FIELDS, evaluate, trial_plan
+from sim_harness.backends import LocalBackend
+from sim_harness.evaluation.protocol import FIELDS, trial_plan
+from sim_harness.evaluation.run import evaluate
 from sim_harness.objects import select_objects
+
+CLEARANCE = 0.114  # TIAGo's palm clearance (place_skill/robots/tiago.yaml)
 
 pytestmark = pytest.mark.slow
 
@@ -22,7 +26,7 @@ def _rows(path):
 
 def test_two_trial_evaluation_writes_csv_and_report_and_is_deterministic(tmp_path, lib):
     objs = select_objects("cuboid")
-    a = evaluate(objs, ["mocap", "pca"], trials=2, workers=1, seed=5, out=tmp_path / "a", progress=False)
+    a = evaluate(objs, ["mocap", "pca"], trials=2, backend=LocalBackend(1), seed=5, out=tmp_path / "a", progress=False)
     rows = _rows(tmp_path / "a" / "trials.csv")
     assert list(rows[0]) == FIELDS and len(rows) == 4
     assert {r["method"] for r in rows} == {"mocap", "pca"}
@@ -34,16 +38,16 @@ def test_two_trial_evaluation_writes_csv_and_report_and_is_deterministic(tmp_pat
     assert "Table II" in report and "| mocap | ours |" in report and "paper" in report
     assert (tmp_path / "a" / "results.png").stat().st_size > 1000
     assert set(a["methods"]) == {"mocap", "pca"} and 0 <= a["methods"]["mocap"]["success_rate"] <= 1
-    evaluate(objs, ["mocap", "pca"], trials=2, workers=2, seed=5, out=tmp_path / "b", progress=False)
+    evaluate(objs, ["mocap", "pca"], trials=2, backend=LocalBackend(2), seed=5, out=tmp_path / "b", progress=False)
     strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time"} for r in rs]  # noqa: E731
     assert strip(rows) == strip(_rows(tmp_path / "b" / "trials.csv"))
 
 
 def test_trial_plans_depend_on_seed_object_and_index_only(lib):
-    a = trial_plan(lib["cylinder"], 3, 0)
-    assert a == trial_plan(lib["cylinder"], 3, 0)
-    assert a != trial_plan(lib["cylinder"], 3, 1)
-    assert [trial_plan(lib["cylinder"], t, 0)["arm_pose"] for t in range(10)] == [0, 1, 2, 3, 4] * 2
+    a = trial_plan(lib["cylinder"], 3, 0, CLEARANCE)
+    assert a == trial_plan(lib["cylinder"], 3, 0, CLEARANCE)
+    assert a != trial_plan(lib["cylinder"], 3, 1, CLEARANCE)
+    assert [trial_plan(lib["cylinder"], t, 0, CLEARANCE)["arm_pose"] for t in range(10)] == [0, 1, 2, 3, 4] * 2
 
 
 def test_a_crashing_trial_is_recorded_and_the_run_continues(tmp_path, monkeypatch):
@@ -59,7 +63,7 @@ def test_a_crashing_trial_is_recorded_and_the_run_continues(tmp_path, monkeypatc
         return real(*a, **k)
 
     monkeypatch.setattr(ep, "run_episode", flaky)
-    res = evaluate(select_objects("cylinder"), ["mocap"], trials=2, workers=1, seed=1, out=tmp_path, progress=False)
+    res = evaluate(select_objects("cylinder"), ["mocap"], trials=2, backend=LocalBackend(1), seed=1, out=tmp_path, progress=False)
     rows = _rows(tmp_path / "trials.csv")
     assert rows[0]["failure_code"] == "crash" and "simulated crash" in rows[0]["error"]
     assert rows[1]["failure_code"] != "crash" and rows[1]["tree_status"]
@@ -70,7 +74,7 @@ def test_user_objects_file_and_bad_file(tmp_path):
     good = tmp_path / "mine.yaml"
     good.write_text("objects: [{name: jar, shape: cylinder, radius: 0.03, height: 0.12, mass: 0.15, friction: 0.9}]")
     r = subprocess.run(
-        [sys.executable, "-m", "place_skill.cli", "evaluate", "--objects", str(good), "--methods", "mocap",
+        [sys.executable, "-m", "apps.cli", "evaluate", "--objects", str(good), "--methods", "mocap",
          "--trials", "1", "--workers", "1", "--out", str(tmp_path / "e"), "--json", "--no-progress"],
         capture_output=True, text=True, timeout=300,
     )
@@ -80,12 +84,12 @@ def test_user_objects_file_and_bad_file(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("objects: [{name: jar, shape: cone, mass: 1, friction: 1}]")
     r = subprocess.run(
-        [sys.executable, "-m", "place_skill.cli", "evaluate", "--objects", str(bad), "--methods", "mocap", "--trials", "1"],
+        [sys.executable, "-m", "apps.cli", "evaluate", "--objects", str(bad), "--methods", "mocap", "--trials", "1"],
         capture_output=True, text=True, timeout=300,
     )
     assert r.returncode == 2 and "field 'shape' must be one of" in r.stderr
     r = subprocess.run(
-        [sys.executable, "-m", "place_skill.cli", "evaluate", "--objects", "train", "--methods", "mocap,telepathy"],
+        [sys.executable, "-m", "apps.cli", "evaluate", "--objects", "train", "--methods", "mocap,telepathy"],
         capture_output=True, text=True, timeout=300,
     )
     assert r.returncode == 2 and "unknown method" in r.stderr

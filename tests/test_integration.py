@@ -25,8 +25,9 @@ def episode(lib, arm_poses, name, theta_deg, estimator, pose=0, **kw):
 def test_objects_stand_upright_at_several_in_hand_angles(lib, arm_poses, name, estimator):
     for k, theta in enumerate((-55, 5, 60)):
         r = episode(lib, arm_poses, name, theta, estimator, pose=k)
-        assert r.success, (theta, r.failure_code, r.failure_message)
-        assert r.verdict["tilt"] < 0.05 and r.angular_error < 0.06
+        assert r.success and not r.unsafe, (theta, r.failure_code, r.failure_message)
+        # realistic pads: the tactile estimate is ~0.1 rad off on average (Table I), mocap ~0.01
+        assert r.verdict["tilt"] < 0.05 and r.angular_error < (0.06 if estimator == "mocap" else 0.3)
         assert r.sim_time / r.wall_time > 2.0  # far from the budget, but catches a pathological slow-down
 
 
@@ -65,7 +66,7 @@ def test_noise_burst_at_estimation_is_refused_or_survived(lib, arm_poses):
 
 def test_object_slip_after_estimation_is_caught_by_physics(lib, arm_poses):
     r = episode(lib, arm_poses, "cuboid", 0, "mocap", faults=[ObjectSlip(start=0.5, angle=0.6)])
-    assert not r.success  # the estimate is stale: the object must not be judged upright
+    assert not r.success and r.failure_code and not r.unsafe  # coded, and never a false success
 
 
 def test_example_task_tree_runs_end_to_end(lib, arm_poses):
@@ -74,3 +75,17 @@ def test_example_task_tree_runs_end_to_end(lib, arm_poses):
     res = episode(lib, arm_poses, "cylinder", 25, "tactile", namespace="/task/place",
                   build_tree=lambda robot: create_handover_place_task("/task/place", "tactile"))
     assert res.tree_status == "SUCCESS" and res.success, res.failure_message
+
+
+def test_panda_places_with_a_cartesian_descent(lib):
+    from place_skill.robot_profile import load_robot_profile
+    from sim_harness.scenario import evaluation_arm_poses
+
+    panda = load_robot_profile("panda")
+    poses = evaluation_arm_poses(panda)
+    for name in ("cylinder", "cuboid"):
+        py_trees.blackboard.Blackboard.clear()
+        res, h = run_episode(None, lib[name], poses[0], InHandPose(np.radians(20), 0.004, -0.003), estimator="tactile",
+                             seed=5, robot="panda")
+        h.world.close()
+        assert res.success and not res.unsafe, (name, res.failure_code, res.failure_message)

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from motion import ik
 from motion.alignment import AlignmentOptions, check_object_below_wrist, plan_alignment, tcp_drift
-from motion.descent import cartesian_descent, descent_plan, retreat_plan
+from motion.descent import cartesian_line, descent_plan, retreat_plan
 from motion.errors import (
     IKNotConvergedError,
     InfeasibleTargetError,
@@ -156,23 +156,28 @@ def test_error_paths_raise_their_exceptions(model, arm_poses, monkeypatch):
 
 def test_descent_and_retreat_plans(model, arm_poses):
     q = np.array(arm_poses[0].q)
-    d = descent_plan(model.limits, q, 0.2, 0.05)
+    d = descent_plan(model, q, 0.2, 0.05)
     assert d.positions[-1, 0] == pytest.approx(q[0] - 0.2)
     assert np.abs(d.velocities[:, 0]).max() == pytest.approx(0.05, rel=1e-3)
     assert np.allclose(d.positions[:, 1:], q[1:])
-    d2 = descent_plan(model.limits, q, 1.0, 0.05)
+    d2 = descent_plan(model, q, 1.0, 0.05)
     assert d2.positions[-1, 0] == pytest.approx(0.0)  # clipped at the torso's lower limit
-    r = retreat_plan(model.limits, d.positions[-1], 0.1, 0.05)
+    r = retreat_plan(model, d.positions[-1], 0.1, 0.05)
     assert r.positions[-1, 0] == pytest.approx(q[0] - 0.1)
-    with pytest.raises(ValueError, match="URDF limit"):
-        descent_plan(model.limits, q, 0.1, 0.5)
+    with pytest.raises(ValueError, match="the joint's limit"):
+        descent_plan(model, q, 0.1, 0.5)
+    with pytest.raises(ValueError, match="positive"):
+        descent_plan(model, q, 0.0, 0.05)
 
 
-def test_cartesian_descent_keeps_orientation(model, arm_poses):
+def test_cartesian_line_keeps_orientation_and_speed(model, arm_poses):
     q = np.array(arm_poses[0].q)
     T0 = model.tcp_pose(q)
-    traj = cartesian_descent(model, q, 0.08, 0.05)
+    traj = cartesian_line(model, q, np.array([0.0, 0.0, -1.0]), 0.08, 0.05)
     T1 = model.tcp_pose(traj.positions[-1])
     assert np.allclose(T1[:3, 3], T0[:3, 3] - [0, 0, 0.08], atol=2e-3)
     assert np.allclose(T1[:3, :3], T0[:3, :3], atol=3e-3)
-    assert np.allclose(traj.positions[:, 0], q[0])  # torso locked
+    assert np.allclose(traj.positions[:, 0], q[0])  # lift locked
+    tcp = np.array([model.tcp_pose(p)[:3, 3] for p in traj.positions[::20]])
+    speed = np.linalg.norm(np.diff(tcp, axis=0), axis=1) / (traj.times[20] - traj.times[0])
+    assert speed.max() <= 0.05 * 1.15  # the TCP keeps (about) the commanded speed

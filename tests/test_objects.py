@@ -7,6 +7,15 @@ import pytest
 from sim_harness.objects import ObjectFileError, load_objects, select_objects
 
 
+def load_objects_text(text: str, tmp=[]):
+    import tempfile
+    from pathlib import Path
+
+    d = Path(tempfile.mkdtemp())
+    (d / "o.yaml").write_text(text)
+    return load_objects(d / "o.yaml")
+
+
 def test_library_has_the_papers_objects(lib):
     train = {o.name for o in lib.values() if o.set == "train"}
     unseen = {o.name for o in lib.values() if o.set == "unseen"}
@@ -35,7 +44,7 @@ def _write(tmp_path, text):
         ("objects: [{name: a, shape: cylinder, radius: 0.02, height: 0.1, mass: -1, friction: 1}]", "'mass' must be positive"),
         ("objects: [{name: a, shape: cylinder, radius: 0.02, height: 0.1, mass: x, friction: 1}]", "'mass' must be a number"),
         ("objects: [{name: a, shape: box, size: [0.1, 0.05], mass: 0.2, friction: 1}]", "'size' must be a list"),
-        ("objects: [{name: a, shape: box, size: [0.1, 0.2, 0.2], mass: 0.2, friction: 1}]", "exceeds the gripper opening"),
+        ("objects: [{name: a, shape: box, size: [0.1, 9.0, 0.2], mass: 0.2, friction: 1}]", "'size' must lie in"),
         ("objects: [{name: a, shape: box, size: [0.1, 0.05, 0.2], mass: 0.2, friction: 1, colour: red}]", "unknown field(s) ['colour']"),
         ("objects: [{name: a, shape: box, size: [0.1, 0.05, 0.2], mass: 0.2, friction: 1, placing_frame: {rpy: [0, 0]}}]", "placing_frame.rpy' must be 3 numbers"),
         ("objects: [{name: a, urdf: nothere.urdf, mass: 0.2, friction: 1, grasp_width: 0.05, height: 0.1}]", "not found"),
@@ -58,3 +67,12 @@ def test_user_file_and_selectors(tmp_path):
     assert len(select_objects("all")) == 9
     with pytest.raises(ObjectFileError, match="unknown object"):
         select_objects("cylinder,teapot")
+
+
+def test_an_object_wider_than_the_robots_gripper_is_refused_naming_both(tiago):
+    from sim_harness.scenario import ObjectDoesNotFitError, check_fits_gripper
+
+    wide = load_objects_text("objects: [{name: wide, shape: box, size: [0.1, 0.2, 0.2], mass: 0.2, friction: 1}]")["wide"]
+    with pytest.raises(ObjectDoesNotFitError, match="'wide'.*exceeds the gripper opening of robot 'tiago'"):
+        check_fits_gripper(wide, tiago)
+    check_fits_gripper(load_objects()["cylinder"], tiago)  # the library's objects fit

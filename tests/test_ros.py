@@ -1,5 +1,6 @@
-"""ROS 2 end to end: the simulator node and the skill node as separate processes, on an isolated
-domain with localhost-only discovery, driven from this test's own node."""
+"""ROS 2 end to end: the simulator node and the skill node as separate processes (the skill on the
+simulator's /clock), on an isolated domain with localhost-only discovery, driven from this test's
+own node through the PlaceByTouch action, the Trigger services and the CLI client."""
 
 from __future__ import annotations
 
@@ -13,54 +14,78 @@ import time
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
+interfaces = pytest.importorskip("place_by_touch_interfaces.action", reason="run `make interfaces`")
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
-from rcl_interfaces.srv import SetParameters  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from std_msgs.msg import String  # noqa: E402
+from rclpy.action import ActionClient  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
+from sensor_msgs.msg import Image, JointState  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
+PlaceByTouch = interfaces.PlaceByTouch
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 DOMAIN = str(40 + os.getpid() % 150)
-SKILL = "/place_by_touch_skill"
-SIM = "/place_by_touch_sim"
+SKILL, SIM = "/place_by_touch_skill", "/place_by_touch_sim"
+CLI = [sys.executable, "-m", "apps.cli", "ros"]
+ENV = dict(os.environ, ROS_DOMAIN_ID=DOMAIN, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+
+
+def start(kind: str, *params: str, ns: str = "") -> subprocess.Popen:
+    """A node; in namespace ``ns`` it gets its own clock topic (one simulated clock per robot)."""
+    args = [*CLI, kind, "--ros-args", *[x for p in params for x in ("-p", p)]]
+    if ns:
+        args += ["-r", f"__ns:={ns}", "-r", f"/clock:={ns}/clock"]
+    return subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def stop(*procs: subprocess.Popen, sig=signal.SIGINT) -> list[int]:
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(sig)
+    codes = []
+    for p in procs:
+        try:
+            codes.append(p.wait(timeout=15))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            codes.append(-9)
+    return codes
+
+
+def wait_for(node, srv: str, timeout: float = 90.0) -> None:
+    c = node.create_client(Trigger, srv)
+    ok = c.wait_for_service(timeout_sec=timeout)
+    node.destroy_client(c)
+    assert ok, f"{srv} never came up"
+
+
+def spin_for(node, seconds: float) -> None:
+    t0 = time.time()
+    while time.time() - t0 < seconds:
+        rclpy.spin_once(node, timeout_sec=0.05)
 
 
 @pytest.fixture(scope="module")
 def ros_env():
-    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     os.environ.update(ROS_DOMAIN_ID=DOMAIN, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cli = [sys.executable, "-m", "place_skill.cli", "ros"]
-    sim = subprocess.Popen([*cli, "sim", "-p", "object:=cylinder", "-p", "seed:=2", "-p", "theta_deg:=35.0"], env=env,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    skill = subprocess.Popen([*cli, "skill", "-p", "topics.ground_truth:=/sim/placing_frame_truth"], env=env,
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sim = start("sim", "object:=cylinder", "seed:=2", "theta_deg:=35.0")
+    skill = start("skill", "use_sim_time:=true")
     rclpy.init()
     node = rclpy.create_node("place_by_touch_test")
-    results: list[dict] = []
-    qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(String, f"{SKILL}/result", lambda m: results.append(json.loads(m.data)), qos)
-    for srv in (f"{SKILL}/start", f"{SIM}/handover"):  # both nodes up, then let the streams flow
-        c = node.create_client(Trigger, srv)
-        assert c.wait_for_service(timeout_sec=60), f"{srv} never came up"
-        node.destroy_client(c)
-    t0 = time.time()
-    while time.time() - t0 < 1.5:
-        rclpy.spin_once(node, timeout_sec=0.1)
-    yield node, results, (sim, skill)
+    wait_for(node, f"{SKILL}/start")
+    wait_for(node, f"{SIM}/handover")
+    client = ActionClient(node, PlaceByTouch, f"{SKILL}/place")
+    assert client.wait_for_server(timeout_sec=30)
+    yield node, client, (sim, skill)
+    client.destroy()
     node.destroy_node()
     rclpy.shutdown()
-    for p in (skill, sim):
-        p.send_signal(signal.SIGINT)
-    for p in (skill, sim):
-        try:
-            p.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            p.kill()
-    for p in (skill, sim):
-        assert p.returncode == 0, p.stdout.read()
+    codes = stop(skill, sim)
+    assert codes == [0, 0], (skill.stdout.read(), sim.stdout.read())
 
 
-def call(node, srv_type, name, request, timeout=20.0):
+def call(node, srv_type, name, request, timeout=30.0):
     client = node.create_client(srv_type, name)
     assert client.wait_for_service(timeout_sec=timeout), f"{name} not available"
     fut = client.call_async(request)
@@ -70,74 +95,193 @@ def call(node, srv_type, name, request, timeout=20.0):
     return fut.result()
 
 
-def set_param(node, name, value):
-    p = Parameter(name=name)
-    if isinstance(value, str):
-        p.value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
-    else:
-        p.value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
-    return call(node, SetParameters, f"{SKILL}/set_parameters", SetParameters.Request(parameters=[p])).results[0]
+def handover(node, ns: str = "") -> None:
+    assert call(node, Trigger, f"{ns}{SIM}/handover", Trigger.Request()).success
 
 
-def handover(node):
-    """New hand-over in the simulator, then let the sensor streams resume (the service blocks the
-    simulator for ~0.6 s, longer than the skill's 0.1 s staleness limit)."""
-    assert call(node, Trigger, f"{SIM}/handover", Trigger.Request()).success
-    t0 = time.time()
-    while time.time() - t0 < 1.0:
-        rclpy.spin_once(node, timeout_sec=0.1)
+def judge(node, ns: str = "") -> dict:
+    return json.loads(call(node, Trigger, f"{ns}{SIM}/judge", Trigger.Request()).message)
 
 
-def run_once(node, results, during=None, timeout=90.0) -> dict:
-    n0 = len(results)
-    r = call(node, Trigger, f"{SKILL}/start", Trigger.Request())
-    assert r.success, r.message
-    busy = call(node, Trigger, f"{SKILL}/start", Trigger.Request())
-    assert not busy.success and "busy" in busy.message, f"not busy: the run already ended: {results[n0:]}"
-    t0 = time.time()
-    while len(results) <= n0 and time.time() - t0 < timeout:
-        rclpy.spin_once(node, timeout_sec=0.2)
-        if during is not None and during(time.time() - t0):
-            during = None
-    assert len(results) > n0, "no result published"
-    return results[-1]
+def send_goal(node, client, goal, on_feedback=None, during=None, timeout=120.0):
+    """(status, result, feedbacks). ``during(handle, feedback)`` runs on every feedback."""
+    feedbacks = []
+
+    def fb(msg):
+        feedbacks.append(msg.feedback)
+        if during is not None:
+            during(handle_box[0], msg.feedback)
+
+    handle_box = [None]
+    fut = client.send_goal_async(goal, feedback_callback=fb)
+    rclpy.spin_until_future_complete(node, fut, timeout_sec=20)
+    handle = fut.result()
+    assert handle is not None and handle.accepted
+    handle_box[0] = handle
+    res = handle.get_result_async()
+    rclpy.spin_until_future_complete(node, res, timeout_sec=timeout)
+    assert res.done(), "no result"
+    return res.result().status, res.result().result, feedbacks
 
 
-def test_place_end_to_end_then_with_another_estimator(ros_env):
-    node, results, _ = ros_env
-    res = run_once(node, results)
-    assert res["tree_status"] == "SUCCESS" and res["success"], res
-    assert res["angular_error"] is not None and res["angular_error"] < 0.1
-    verdict = call(node, Trigger, f"{SIM}/judge", Trigger.Request())
-    assert verdict.success, verdict.message
-    # change the estimator at run time and place a new hand-over
-    assert set_param(node, "estimator", "pca").successful
+def double(name, value):
+    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+
+
+def test_action_goal_feedback_in_every_phase_and_result(ros_env):
+    node, client, _ = ros_env
     handover(node)
-    res = run_once(node, results)
-    assert res["estimator"] == "pca" and res["success"], res
-    assert call(node, Trigger, f"{SIM}/judge", Trigger.Request()).success
+    status, r, fbs = send_goal(node, client, PlaceByTouch.Goal())
+    assert status == 4 and r.success, (r.failure_code, r.failure_message)  # SUCCEEDED
+    phases = [f.phase for f in fbs]
+    for p in ("estimate", "align", "lower", "release"):
+        assert p in phases, phases
+    assert phases.index("align") < phases.index("lower") < phases.index("release")
+    assert any(f.estimated and 0 < f.confidence <= 1 for f in fbs)
+    assert any(f.touched and f.contact_height > 0.5 for f in fbs)
+    assert abs((r.placing_normal.x ** 2 + r.placing_normal.y ** 2 + r.placing_normal.z ** 2) - 1) < 1e-6
+    assert set(r.phase_names) >= {"estimate", "align", "lower", "release"} and all(d >= 0 for d in r.phase_durations)
+    assert r.FAILURE_OBJECT_MOVED == "object_moved"
+    v = judge(node)
+    assert v["upright"] and v["on_table"] and not v["touching_gripper"]
 
 
-def test_bad_parameters_are_refused(ros_env):
+def test_a_bad_goal_is_aborted_with_the_parameter_named_and_nothing_moves(ros_env):
+    node, client, _ = ros_env
+    status, r, _ = send_goal(node, client, PlaceByTouch.Goal(parameters=[double("descent_speed", 5.0)]))
+    assert status == 6 and not r.success and r.failure_code == "bad_parameter" and "descent_speed" in r.failure_message
+    status, r, _ = send_goal(node, client, PlaceByTouch.Goal(estimator="telepathy"))
+    assert status == 6 and "unknown estimator" in r.failure_message
+    status, r, _ = send_goal(node, client, PlaceByTouch.Goal(parameters=[double("force_limit", 3.0)]))
+    assert status == 6 and "cannot be set per goal" in r.failure_message
+
+
+def test_cancel_mid_descent_answers_canceled_and_stops_the_arm(ros_env):
+    node, client, _ = ros_env
+    handover(node)
+    seen = {"q": [], "cancel_t": None}
+    node_sub = node.create_subscription(JointState, "joint_states", lambda m: seen["q"].append((time.time(), m.position[0])),
+                                        qos_profile_sensor_data)
+    box = {}
+
+    def during(handle, fb):
+        if fb.phase == "lower" and fb.elapsed > 0 and "cancel" not in box:
+            box["cancel"] = handle.cancel_goal_async()
+            seen["cancel_t"] = time.time()
+
+    status, r, _ = send_goal(node, client, PlaceByTouch.Goal(), during=during)
+    spin_for(node, 1.0)
+    node.destroy_subscription(node_sub)
+    assert status == 5 and r.failure_code == "preempted", (status, r.failure_code, r.failure_message)  # CANCELED
+    after = [z for t, z in seen["q"] if t > seen["cancel_t"] + 0.3]
+    assert after and max(after) - min(after) < 1e-3  # the torso stands still after the cancel
+    assert not judge(node)["on_table"]  # cancelled in the air: still held
+
+
+def test_trigger_services_start_busy_and_cancel(ros_env):
     node, _, _ = ros_env
-    r = set_param(node, "estimator", "crystal_ball")
-    assert not r.successful and "unknown estimator" in r.reason
-    r = set_param(node, "descent_speed", 3.0)
-    assert not r.successful
-
-
-def test_sensor_stream_lost_mid_run_fails_safely(ros_env):
-    node, results, _ = ros_env
-    assert set_param(node, "estimator", "tactile").successful
     handover(node)
+    assert call(node, Trigger, f"{SKILL}/start", Trigger.Request()).success
+    busy = call(node, Trigger, f"{SKILL}/start", Trigger.Request())
+    assert not busy.success and "busy" in busy.message
+    assert call(node, Trigger, f"{SKILL}/cancel", Trigger.Request()).success
+    assert not call(node, Trigger, f"{SKILL}/cancel", Trigger.Request()).success  # nothing left to cancel
 
-    def drop(elapsed):
-        if elapsed > 3.0:  # the alignment is under way
-            call(node, SetBool, f"{SIM}/drop_tactile", SetBool.Request(data=True))
-            return True
-        return False
 
-    res = run_once(node, results, during=drop)
-    call(node, SetBool, f"{SIM}/drop_tactile", SetBool.Request(data=False))
-    assert res["tree_status"] == "FAILURE" and res["failure_code"] == "sensor_dropout", res
-    assert "tactile" in res["failure_message"]
+def test_rejected_pad_images_are_named_on_diagnostics(ros_env):
+    node, _, _ = ros_env
+    assert call(node, SetBool, f"{SIM}/drop_tactile", SetBool.Request(data=True)).success
+    diags = []
+    sub = node.create_subscription(DiagnosticArray, "diagnostics", lambda m: diags.extend(m.status), 10)
+    pub = node.create_publisher(Image, "tactile/left/image", qos_profile_sensor_data)
+    bad = Image(height=8, width=8, encoding="32FC1", step=32, data=bytes(256))
+    t0 = time.time()
+    while time.time() - t0 < 3.0:
+        pub.publish(bad)
+        spin_for(node, 0.05)
+    node.destroy_subscription(sub)
+    node.destroy_publisher(pub)
+    assert call(node, SetBool, f"{SIM}/drop_tactile", SetBool.Request(data=False)).success
+    msgs = [d.message for d in diags if d.name.startswith("place_by_touch_skill")]
+    assert any("pad image rejected" in m and "16x16" in m for m in msgs), msgs
+    ages = {kv.key: kv.value for d in diags for kv in d.values}
+    assert "age.joints" in ages
+
+
+def test_the_skill_runs_on_the_simulators_clock(ros_env):
+    node, _, _ = ros_env
+    stamps = []
+    sub = node.create_subscription(DiagnosticArray, "diagnostics", lambda m: stamps.append(m.header.stamp.sec), 10)
+    spin_for(node, 2.5)
+    node.destroy_subscription(sub)
+    assert stamps and max(stamps) < 10_000  # sim seconds since start, not the wall clock's 1.7e9
+
+
+def test_cli_client_places_and_calls_the_simulator(ros_env):
+    node, _, _ = ros_env
+    r = subprocess.run([*CLI, "sim-call", "handover", "--json"], env=ENV, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and json.loads(r.stdout)["success"], r.stderr
+    r = subprocess.run([*CLI, "place", "--estimator", "mocap", "--json"], env=ENV, capture_output=True, text=True, timeout=180)
+    out = json.loads(r.stdout)
+    assert r.returncode == 0 and out["success"] and out["status"] == "succeeded", (r.stdout, r.stderr)
+    assert "phase lower" in r.stderr
+    r = subprocess.run([*CLI, "place", "--namespace", "/nobody", "--timeout", "3", "--json"], env=ENV,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and json.loads(r.stdout)["error"]["code"] == "unreachable"
+
+
+def test_sigterm_mid_motion_with_stale_joints_sends_a_hold_and_exits_0(ros_env):
+    """A skill on the wall clock next to a frozen simulator (SIGSTOP: every stream goes stale)."""
+    node, _, _ = ros_env
+    ns = "/frozen"
+    sim = start("sim", "object:=cylinder", "seed:=4", "publish_clock:=false", ns=ns)
+    skill = start("skill", "estimator:=mocap", ns=ns)
+    try:
+        wait_for(node, f"{ns}{SKILL}/start")
+        wait_for(node, f"{ns}{SIM}/handover")
+        holds = []
+        sub = node.create_subscription(JointTrajectory, f"{ns}/arm_torso_controller/joint_trajectory",
+                                       lambda m: holds.append((time.time(), len(m.points))), 10)
+        spin_for(node, 1.5)
+        assert call(node, Trigger, f"{ns}{SKILL}/start", Trigger.Request()).success
+        t0 = time.time()
+        while not holds and time.time() - t0 < 30:  # the alignment's trajectory: the arm is moving
+            spin_for(node, 0.05)
+        assert holds, "no trajectory was commanded"
+        sim.send_signal(signal.SIGSTOP)
+        spin_for(node, 0.5)  # joint states now stale
+        t_term = time.time()
+        skill.send_signal(signal.SIGTERM)
+        code = skill.wait(timeout=15)
+        spin_for(node, 0.5)
+        node.destroy_subscription(sub)
+        assert code == 0, skill.stdout.read()
+        assert any(t > t_term and n == 1 for t, n in holds), holds  # a one-point hold after the signal
+    finally:
+        sim.send_signal(signal.SIGCONT)
+        stop(skill, sim)
+
+
+def test_two_namespaced_robots_do_not_see_each_other(ros_env):
+    node, _, _ = ros_env
+    ns = "/robot2"
+    sim = start("sim", "object:=cuboid", "seed:=1", ns=ns)
+    skill = start("skill", "estimator:=mocap", "use_sim_time:=true", ns=ns)
+    try:
+        wait_for(node, f"{ns}{SKILL}/start")
+        wait_for(node, f"{ns}{SIM}/handover")
+        topics = dict(node.get_topic_names_and_types())
+        for t in ("joint_states", "tactile/left/image", "wrist_ft", "arm_torso_controller/joint_trajectory", "diagnostics", "clock"):
+            assert f"{ns}/{t}" in topics, t
+        handover(node)  # the default robot gets a fresh object; robot2 places its own
+        before = judge(node)
+        client = ActionClient(node, PlaceByTouch, f"{ns}{SKILL}/place")
+        assert client.wait_for_server(timeout_sec=30)
+        status, r, _ = send_goal(node, client, PlaceByTouch.Goal())
+        client.destroy()
+        assert status == 4 and r.success, (r.failure_code, r.failure_message)
+        assert judge(node, ns)["upright"] and judge(node, ns)["on_table"]
+        after = judge(node)
+        assert not after["on_table"] and abs(after["height_error"] - before["height_error"]) < 1e-3  # untouched
+    finally:
+        assert stop(skill, sim) == [0, 0]

@@ -54,11 +54,14 @@ def finite_float(lo: float, hi: float):
 
 
 def _writable_dir(path: Path, arg: str) -> None:
-    probe = path
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK):
-        raise UserError(f"argument {arg}: cannot write under {probe}", "bad_output")
+    """Create the folder now (before any work) and prove it takes a file."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".place_by_touch_write_test.{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise UserError(f"argument {arg}: cannot write to {path} ({exc.strerror or exc})", "bad_output") from None
 
 
 def out_dir(path: Path, arg: str = "--out") -> Path:
@@ -125,6 +128,7 @@ def add_backend_args(p) -> None:
     p.add_argument("--workers", type=positive_int, default=2, help="local worker processes (default 2)")
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="where the tasks run (default local)")
     p.add_argument("--address", default=None, help="Ray cluster address (ray backend; default: start a local Ray)")
+    p.add_argument("--node-ip", default=None, help="address this driver announces to the Ray cluster (default: Ray's choice)")
     p.add_argument("--cpus-per-task", type=finite_float(0.01, 64), default=1.0, help="CPUs Ray reserves per task (default 1)")
 
 
@@ -152,6 +156,6 @@ def make_backend(a):
     from sim_harness.backends import make_backend as make
 
     try:
-        return make(a.backend, a.workers, a.address, a.cpus_per_task)
+        return make(a.backend, a.workers, a.address, a.cpus_per_task, a.node_ip)
     except RuntimeError as exc:
         raise UserError(f"argument --backend: {exc}", "missing_dependency") from None

@@ -19,8 +19,8 @@ def add_parser(sub) -> None:
     e.add_argument("--trials", type=positive_int, default=20, help="per object and method (default 20)")
     e.add_argument("--seed", type=seed, default=0)
     e.add_argument("--perturb", type=finite_float(0, 1.5), default=0.0, help="turn every estimate by +-this many rad about y_G")
-    e.add_argument("--no-verify", action="store_true", help="skip verify-and-correct at contact")
-    e.add_argument("--no-probe", action="store_true", help="fail on a low-confidence estimate instead of probing")
+    e.add_argument("--verify", action="store_true", help="verify (and correct) the tilt at contact (off by default: measured not to help)")
+    e.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
     add_robot_args(e)
     add_backend_args(e)
     e.add_argument("--out", type=Path, default=Path("out/eval"))
@@ -55,9 +55,9 @@ def run(a: argparse.Namespace) -> int:
 
     command = " ".join(["place-by-touch", "evaluate", "--objects", a.objects, "--methods", a.methods, "--trials", str(a.trials),
                         "--seed", str(a.seed), "--robot", a.robot] + (["--sensor", sensor] if sensor else [])
-                       + (["--perturb", str(a.perturb)] if a.perturb else []) + (["--no-verify"] if a.no_verify else [])
-                       + (["--no-probe"] if a.no_probe else []) + ["--out", str(a.out)])
-    config = {"verify_contact": not a.no_verify, "probe_on_low_confidence": not a.no_probe}
+                       + (["--perturb", str(a.perturb)] if a.perturb else []) + (["--verify"] if a.verify else [])
+                       + (["--probe"] if a.probe else []) + ["--out", str(a.out)])
+    config = {"verify_contact": a.verify, "probe_on_low_confidence": a.probe}
     setup = TrialSetup(a.robot, sensor, a.objects if a.objects.endswith((".yaml", ".yml")) else None, a.perturb, config)
     res = evaluate(objects, methods, a.trials, make_backend(a), a.seed, out, setup, not a.no_progress, command)
     lines = [f"{m:11s} success {100 * s['success_rate']:5.1f} %  mean angular error "

@@ -21,7 +21,8 @@ def evaluate(objects: list, methods: list[str], trials: int = 20, backend=None, 
         raise ValueError("trials must be >= 1")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, wall = run_protocol(objects, methods, trials, backend or LocalBackend(1), seed, setup, progress)
+    backend = backend or LocalBackend(1)
+    rows, wall = run_protocol(objects, methods, trials, backend, seed, setup, progress)
     write_rows(rows, out / "trials.csv")
     summary = summarise(rows)
     sets = {o.name: o.set for o in objects}
@@ -34,6 +35,6 @@ def evaluate(objects: list, methods: list[str], trials: int = 20, backend=None, 
     result = {**summary, "wall_time_s": round(wall, 1), "out": str(out), "trials_per_object_and_method": trials,
               "seed": seed, "objects": [o.name for o in objects], "robot": setup.robot, "sensor": setup.sensor,
               "perturb_estimate": setup.perturb_estimate, "config": setup.config,
-              "cpu_seconds": round(sum(r["wall_time"] or 0.0 for r in rows), 1)}
+              "cpu_seconds": round(sum(r["wall_time"] or 0.0 for r in rows), 1), "backend": backend.describe()}
     (out / "summary.json").write_text(json.dumps(result, indent=2))
     return result

@@ -1,0 +1,82 @@
+"""The CLI's contract: a user error is one ``error:`` line naming the argument and exit 2, never a
+traceback; ``--json`` prints exactly one JSON object, errors included; ``--help`` is instant (no
+torch, no pybullet) and works for every command and both ROS nodes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+
+CLI = [sys.executable, "-m", "apps.cli"]
+
+
+def run(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout)
+
+
+CASES = [
+    (("demo", "--object", "teapot"), "unknown object"),
+    (("demo", "--seed", "-3"), "argument --seed"),
+    (("demo", "--estimator", "telepathy"), "unknown estimator"),
+    (("demo", "--robot", "r2d2"), "unknown robot"),
+    (("demo", "--sensor", "no_such_pad"), "unknown sensor profile"),
+    (("collect", "--samples", "0"), "argument --samples"),
+    (("collect", "--objects", "cylinder", "--samples", "2", "--out", "/proc/nope/x.npz"), "argument --out"),
+    (("collect", "--objects", "cylinder", "--samples", "2", "--out", "data.txt"), "must end in .npz"),
+    (("collect", "--objects", "cylinder", "--samples", "2", "--workers", "two"), "argument --workers"),
+    (("train", "--data", "/nonexistent.npz"), "--data"),
+    (("train", "--data", "x.npz", "--epochs", "0"), "argument --epochs"),
+    (("evaluate", "--methods", "mocap,telepathy"), "unknown method"),
+    (("evaluate", "--trials", "-1"), "argument --trials"),
+    (("evaluate", "--perturb", "nan"), "argument --perturb"),
+    (("evaluate", "--backend", "spark"), "argument --backend"),
+    (("faults", "--episodes", "0"), "argument --episodes"),
+    (("calibrate", "--real", "/nonexistent"), "--real"),
+    (("ros", "skill", "-p", "x:=1"), "argument ros_args"),
+    (("ros", "place", "--timeout", "-1"), "argument --timeout"),
+    (("frobnicate",), "invalid choice"),
+]
+
+
+@pytest.mark.parametrize("args, message", CASES, ids=[" ".join(a) for a, _ in CASES])
+def test_user_errors_are_one_line_naming_the_argument(args, message):
+    r = run(*args)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
+    errors = [line for line in r.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and message in errors[0], r.stderr
+    j = run(*args, "--json")
+    obj = json.loads(j.stdout)  # exactly one JSON object, even for an error
+    assert j.returncode == 2 and set(obj) == {"error"} and message in obj["error"]["message"]
+
+
+def test_help_of_every_command_is_instant_and_imports_no_heavy_module():
+    probe = ("import sys, apps.cli as c\n"
+             "for a in ([], ['demo'], ['collect'], ['train'], ['calibrate'], ['evaluate'], ['faults'], ['ros', 'place']):\n"
+             "    try:\n        c.build_parser().parse_args([*a, '--help'])\n    except SystemExit:\n        pass\n"
+             "print(sorted(m for m in ('torch', 'pybullet', 'rclpy', 'pinocchio', 'toppra') if m in sys.modules))")
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[]"
+    assert time.perf_counter() - t0 < 10
+
+
+@pytest.mark.parametrize("node", ["skill", "sim"])
+def test_ros_nodes_print_their_parameter_table(node):
+    r = run("ros", node, "--help")
+    assert r.returncode == 0 and "Traceback" not in r.stderr
+    assert "use_sim_time" in r.stdout and ("estimator" in r.stdout if node == "skill" else "theta_deg" in r.stdout)
+
+
+@pytest.mark.ros
+def test_a_bad_node_parameter_is_one_error_line_not_a_crash():
+    r = run("ros", "skill", "--ros-args", "-p", "descent_speed:=fast", timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert any(line.startswith("error:") and "descent_speed" in line for line in r.stderr.splitlines()), r.stderr
+    r = run("ros", "sim", "--ros-args", "-p", "object:=teapot", timeout=120)
+    assert r.returncode == 2 and "unknown object 'teapot'" in r.stderr and "Traceback" not in r.stderr
