@@ -1,0 +1,104 @@
+"""The simulated pad's electronics and model parameters: each effect on/off changes what it should
+(seeded, no physics), and the sensor profiles' model sections are validated."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from estimators.sensor_profile import load_sensor_profile
+from sim_harness.calibration.statistics import LIT, noise_floor, pair_statistics
+from sim_harness.pad_model import PadModelError, PadModelParams, parse_params, randomised_params
+from sim_harness.pad_readout import Readout, ReadoutConfig, StuckTaxel
+
+SHAPE = (2, 16, 16)
+QUIET = ReadoutConfig(gain_spread=0.0)  # no per-taxel gain spread, no offsets, no noise
+
+
+def point_load(force: float = 0.5) -> np.ndarray:
+    f = np.zeros(SHAPE)
+    f[:, 8, 8] = force
+    return f
+
+
+def band_load(force: float = 0.2) -> np.ndarray:
+    f = np.zeros(SHAPE)
+    f[:, 6:10, 2:14] = force
+    return f
+
+
+def test_the_hyperbolic_transfer_is_half_scale_at_its_force_and_saturates():
+    r = Readout(QUIET, SHAPE)
+    x = r.transfer(np.array([0.0, 0.16, 1.6, 100.0]))
+    assert x[0] == 0.0 and x[1] == pytest.approx(0.5) and 0.9 < x[2] < x[3] < 1.0
+    lin = Readout(replace(QUIET, transfer="linear", full_scale_force=1.0, saturation_knee=0.8), SHAPE)
+    y = lin.transfer(np.array([0.5, 0.8, 2.0]))
+    assert y[0] == pytest.approx(0.5) and y[1] == pytest.approx(0.8) and 0.8 < y[2] < 1.0
+
+
+def test_foam_crosstalk_spreads_a_point_load_over_neighbouring_taxels():
+    sharp = Readout(QUIET, SHAPE).read(point_load())
+    soft = Readout(replace(QUIET, crosstalk_sigma=1.0), SHAPE).read(point_load())
+    assert (sharp[0] > LIT).sum() == 1
+    assert (soft[0] > LIT).sum() > 4 and soft[0].max() < sharp[0].max()
+
+
+def test_pad_gain_sets_the_right_left_ratio():
+    img = Readout(replace(QUIET, pad_gain=(1.0, 3.0)), SHAPE).read(band_load(0.05))
+    stats = pair_statistics(img, load_sensor_profile().layout)
+    assert stats["ratio"] == pytest.approx(3.0, rel=0.02)
+
+
+def test_gain_spread_and_offsets_are_fixed_by_the_seed_and_offsets_light_unloaded_taxels():
+    cfg = replace(QUIET, gain_spread=0.1, offset_fraction=0.2, offset_range=(0.06, 0.08))
+    a, b, c = (Readout(cfg, SHAPE, seed=s).read(np.zeros(SHAPE)) for s in (1, 1, 2))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert 0.1 < (a > LIT).mean() < 0.3  # about offset_fraction of the unloaded taxels read > LIT
+    assert (Readout(QUIET, SHAPE).read(np.zeros(SHAPE)) == 0).all()
+
+
+def test_read_noise_gives_the_configured_noise_floor():
+    still = Readout(replace(QUIET, noise_std=0.004), SHAPE, seed=3)
+    loaded = np.full(SHAPE, 0.2)  # every taxel away from the clip at 0
+    frames = np.stack([still.read(loaded) for _ in range(40)])
+    assert noise_floor(frames) == pytest.approx(0.004, rel=0.3)
+    quiet = Readout(QUIET, SHAPE, seed=3)
+    assert noise_floor(np.stack([quiet.read(band_load()) for _ in range(10)])) == 0.0
+
+
+def test_stuck_and_dead_taxels():
+    stuck = Readout(replace(QUIET, stuck=(StuckTaxel(1, 0, 15, 0.59),)), SHAPE).read(np.zeros(SHAPE))
+    assert stuck[1, 0, 15] == pytest.approx(0.59, abs=1e-3) and stuck.sum() == pytest.approx(stuck[1, 0, 15])
+    dead = Readout(replace(QUIET, dead_fraction=0.5), SHAPE, seed=4).read(np.full(SHAPE, 1.0))
+    assert 0.35 < (dead == 0).mean() < 0.65
+
+
+def test_readings_are_quantised_to_the_adc_and_clipped():
+    img = Readout(replace(QUIET, bits=4, noise_std=0.5), SHAPE, seed=5).read(band_load())
+    assert img.dtype == np.float32 and img.min() >= 0.0 and img.max() <= 1.0
+    assert np.allclose(img * 15, np.round(img * 15), atol=1e-5)
+
+
+def test_the_calibrated_profile_parses_and_its_randomisation_stays_in_range():
+    profile = load_sensor_profile("myrmex_16x16")
+    base = parse_params(profile.model, profile)
+    assert base.contact == "winkler" and base.transfer == "hyperbolic"
+    rng = np.random.default_rng(0)
+    drawn = [randomised_params(profile, rng, base) for _ in range(20)]
+    assert len({d.taxel_stiffness for d in drawn}) == 20  # really drawn per sensor
+    assert all(isinstance(d, PadModelParams) and d.taxel_stiffness > 0 and d.half_scale_force > 0 for d in drawn)
+    ideal = load_sensor_profile("ideal")
+    assert parse_params(ideal.model, ideal).contact == "ideal"
+
+
+@pytest.mark.parametrize("field, value", [
+    ("taxel_stiffness", -1.0), ("taxel_stiffness", float("nan")), ("contact", "rubber"), ("transfer", "log"),
+    ("noise_std", "loud"), ("pad_gain", [1.0]), ("bits", 0),
+])
+def test_an_invalid_model_field_is_named(field, value):
+    profile = load_sensor_profile("myrmex_16x16")
+    model = dict(profile.model, **{field: value})
+    with pytest.raises(PadModelError, match=field):
+        parse_params(model, profile)
