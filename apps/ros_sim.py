@@ -112,7 +112,12 @@ class SimRobotNode(Node):
 
     # -- services ---------------------------------------------------------------------------
     def _handover(self, prm: dict) -> str:
-        from sim_harness.scenario import HandOver, evaluation_arm_poses, perform_handover, sample_in_hand
+        from sim_harness.scenario import (
+            HandOver,
+            evaluation_arm_poses,
+            perform_handover,
+            sample_in_hand,
+        )
 
         spec = self.library[prm["object"]]
         rng = np.random.default_rng(int(prm["seed"]))

@@ -32,13 +32,18 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
-from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from apps import ros_parameters
-from place_skill.config import BLACKBOARD_PARAMETERS, CARTESIAN_SPEED_LIMIT, DEFAULT_NAMESPACE, validate_parameter
+from place_skill.config import (
+    BLACKBOARD_PARAMETERS,
+    CARTESIAN_SPEED_LIMIT,
+    DEFAULT_NAMESPACE,
+    validate_parameter,
+)
 from place_skill.ports import OUTPUTS, read_result
 from place_skill.robot_profile import load_robot_profile
 from place_skill.ros.robot import RosRobot, RosTopics

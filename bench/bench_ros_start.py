@@ -14,16 +14,14 @@ import multiprocessing as mp
 import os
 import subprocess
 import sys
-import time
 
 os.environ.setdefault("ROS_DOMAIN_ID", "94")
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 import rclpy  # noqa: E402
+from place_by_touch_interfaces.action import PlaceByTouch  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
-
-from place_by_touch_interfaces.action import PlaceByTouch  # noqa: E402
 
 CLI = [sys.executable, "-m", "apps.cli", "ros"]
 

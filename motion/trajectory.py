@@ -11,7 +11,6 @@ from motion.errors import LimitsViolatedError, ParameterisationError
 from motion.kinematics import JointLimits
 
 
-
 def load_toppra():
     """Import TOPP-RA (~1.5 s: it pulls in scipy.interpolate and matplotlib) and quiet its
     per-call INFO logging. Planners call this at set-up so the first plan does not pay it."""

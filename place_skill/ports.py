@@ -16,7 +16,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import py_trees
 
-from place_skill.config import BLACKBOARD_PARAMETERS as PARAMETERS  # the owner of the parameter names
+from place_skill.config import (
+    BLACKBOARD_PARAMETERS as PARAMETERS,  # the owner of the parameter names
+)
 
 OUTPUTS = ("estimate", "observation", "correction", "contact", "result", "error")
 

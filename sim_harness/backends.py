@@ -37,11 +37,11 @@ class TaskFailure:
 def preload() -> None:
     """Import what every simulation task needs, once, before workers are forked."""
     import pinocchio  # noqa: F401
+    import toppra  # noqa: F401
     import torch
 
     import estimators.learned  # noqa: F401
     import sim_harness.pb  # noqa: F401
-    import toppra  # noqa: F401
 
     torch.set_num_threads(1)
 

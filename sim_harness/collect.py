@@ -34,8 +34,15 @@ def _group_seed(seed: int, obj_index: int, group: int) -> np.random.SeedSequence
 def collect_group(args: tuple) -> tuple[list[dict], int]:
     """Samples of one (object, arm pose) group; returns (samples, failed grasp attempts)."""
     from sim_harness.objects import load_objects
-    from sim_harness.pad_model import randomised_params, PadSensor
-    from sim_harness.scenario import GraspError, HandOver, perform_handover, protocol_angles, random_arm_pose, sample_in_hand
+    from sim_harness.pad_model import PadSensor, randomised_params
+    from sim_harness.scenario import (
+        GraspError,
+        HandOver,
+        perform_handover,
+        protocol_angles,
+        random_arm_pose,
+        sample_in_hand,
+    )
 
     obj_name, obj_index, group, n, seed, objects_file, robot, sensor, randomise = args
     spec = load_objects(objects_file)[obj_name]

@@ -10,8 +10,8 @@ import estimators
 from estimators.linefit import HoughEstimator, PCAEstimator
 from estimators.model_io import ModelFileError, default_model_path, load_model, save_model
 from estimators.network import PlacingNet, angular_loss, gram_schmidt
-from estimators.types import Observation, Status
 from estimators.sensor_profile import load_sensor_profile
+from estimators.types import Observation, Status
 from motion.rotation import angular_error, axis_angle
 
 EYE = np.eye(3)

@@ -7,7 +7,7 @@ import pytest
 from sim_harness.objects import ObjectFileError, load_objects, select_objects
 
 
-def load_objects_text(text: str, tmp=[]):
+def load_objects_text(text: str):
     import tempfile
     from pathlib import Path
 

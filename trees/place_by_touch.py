@@ -15,7 +15,12 @@ from place_skill.behaviours import (
     ReleaseAndRetract,
     VerifyAndCorrect,
 )
-from place_skill.config import BLACKBOARD_PARAMETERS, DEFAULT_NAMESPACE, PlaceConfig, validate_parameter
+from place_skill.config import (
+    BLACKBOARD_PARAMETERS,
+    DEFAULT_NAMESPACE,
+    PlaceConfig,
+    validate_parameter,
+)
 from place_skill.robot import Robot
 
 

@@ -28,7 +28,16 @@ def add_parser(sub) -> None:
 
 def run(a: argparse.Namespace) -> int:
     from estimators.sensor_profile import SensorProfileError, load_sensor_profile
-    from sim_harness.calibration.compare import grasp_snapshots, grouped, inside_band, markdown_table, plot_histograms, real_statistics, render, statistics_of
+    from sim_harness.calibration.compare import (
+        grasp_snapshots,
+        grouped,
+        inside_band,
+        markdown_table,
+        plot_histograms,
+        real_statistics,
+        render,
+        statistics_of,
+    )
     from sim_harness.calibration.real_data import RealDataError, load_recordings
     from sim_harness.objects import load_objects
 

@@ -6,7 +6,15 @@ import argparse
 from pathlib import Path
 
 from apps.cli.common import (
-    UserError, add_backend_args, add_robot_args, emit, load_profiles, make_backend, out_file, positive_int, seed,
+    UserError,
+    add_backend_args,
+    add_robot_args,
+    emit,
+    load_profiles,
+    make_backend,
+    out_file,
+    positive_int,
+    seed,
 )
 
 

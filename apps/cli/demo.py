@@ -6,7 +6,17 @@ import argparse
 import json
 from pathlib import Path
 
-from apps.cli.common import UserError, add_robot_args, emit, finite_float, load_profiles, out_dir, quiet_logging, say, seed
+from apps.cli.common import (
+    UserError,
+    add_robot_args,
+    emit,
+    finite_float,
+    load_profiles,
+    out_dir,
+    quiet_logging,
+    say,
+    seed,
+)
 
 
 def add_parser(sub) -> None:

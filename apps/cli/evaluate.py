@@ -6,8 +6,17 @@ import argparse
 from pathlib import Path
 
 from apps.cli.common import (
-    UserError, add_backend_args, add_robot_args, emit, finite_float, load_profiles, make_backend, out_dir, positive_int,
-    quiet_logging, seed,
+    UserError,
+    add_backend_args,
+    add_robot_args,
+    emit,
+    finite_float,
+    load_profiles,
+    make_backend,
+    out_dir,
+    positive_int,
+    quiet_logging,
+    seed,
 )
 
 

@@ -5,7 +5,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from apps.cli.common import UserError, add_backend_args, add_robot_args, emit, load_profiles, make_backend, out_dir, positive_int, quiet_logging, seed
+from apps.cli.common import (
+    UserError,
+    add_backend_args,
+    add_robot_args,
+    emit,
+    load_profiles,
+    make_backend,
+    out_dir,
+    positive_int,
+    quiet_logging,
+    seed,
+)
 
 
 def add_parser(sub) -> None:

@@ -27,7 +27,6 @@ from place_skill.errors import FailureCode
 from place_skill.ports import Contact
 from place_skill.robot import MotionState
 
-
 PRESS_SPEED = 0.005  # m/s of the confirming press
 PRESS_TRAVEL = 0.006  # m at most
 PRESS_FORCE = 8.0  # N of load drop at which a contact the pads do not confirm is implausible

@@ -26,13 +26,13 @@ from __future__ import annotations
 import numpy as np
 from py_trees.common import Status
 
-from motion.descent import retreat_plan
 from estimators.types import Observation
 from estimators.window import window_estimate
+from motion.descent import retreat_plan
+from motion.errors import MotionError
 from motion.rotation import Z
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.config import validate_parameter
-from motion.errors import MotionError
 from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState
 

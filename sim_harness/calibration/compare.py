@@ -34,7 +34,13 @@ class Grasp:
 def grasp_snapshots(object_name: str, n: int, seed: int = 0, robot: str | None = None, world=None) -> list[Grasp]:
     """``n`` hand-overs of the object at random placing and in-hand poses (physics once)."""
     from sim_harness.objects import load_objects
-    from sim_harness.scenario import GraspError, HandOver, perform_handover, random_arm_pose, sample_in_hand
+    from sim_harness.scenario import (
+        GraspError,
+        HandOver,
+        perform_handover,
+        random_arm_pose,
+        sample_in_hand,
+    )
     from sim_harness.world import SimWorld
 
     spec = load_objects()[object_name]
