@@ -28,19 +28,22 @@ def lift_move(model: RobotModel, q_current: np.ndarray, delta: float, speed: flo
     return trapezoid(lim.names, q0, q1, speed, float(lim.acceleration[j]), dt)
 
 
-def vertical_move(model: RobotModel, q_current: np.ndarray, delta: float, speed: float, dt: float = 0.001) -> JointTrajectory:
+def vertical_move(model: RobotModel, q_current: np.ndarray, delta: float, speed: float, dt: float = 0.001,
+                  partial: bool = False) -> JointTrajectory:
     """G up (delta > 0) or down by |delta| m at ``speed`` m/s: the lift joint where there is one,
-    else a Cartesian line keeping the orientation."""
+    else a Cartesian line keeping the orientation (``partial``: as far as the arm reaches)."""
     if model.lift_index is not None:
         return lift_move(model, q_current, delta, speed, dt)
-    return cartesian_line(model, q_current, -DOWN if delta > 0 else DOWN, abs(delta), speed, dt=dt)
+    return cartesian_line(model, q_current, -DOWN if delta > 0 else DOWN, abs(delta), speed, dt=dt, partial=partial)
 
 
 def descent_plan(model: RobotModel, q_current: np.ndarray, max_travel: float, speed: float, dt: float = 0.001) -> JointTrajectory:
-    """Descent of at most ``max_travel`` m (less if the lift joint reaches its lower limit)."""
+    """Descent of at most ``max_travel`` m: less if the lift joint reaches its lower limit or, on an
+    arm, where the next Cartesian waypoint is out of reach (the table is found before, or the
+    descent ends in ``no_table_contact``)."""
     if max_travel <= 0:
         raise ValueError("max_travel must be positive")
-    return vertical_move(model, q_current, -max_travel, speed, dt)
+    return vertical_move(model, q_current, -max_travel, speed, dt, partial=True)
 
 
 def retreat_plan(model: RobotModel, q_current: np.ndarray, distance: float, speed: float, dt: float = 0.001) -> JointTrajectory:
@@ -59,10 +62,12 @@ def cartesian_line(
     step: float = 0.01,
     dt: float = 0.001,
     lock_lift: bool = True,
+    partial: bool = False,
 ) -> JointTrajectory:
     """Move G along ``direction_W`` by ``distance`` m keeping its orientation, via IK waypoints every
     ``step`` m, timed by TOPP-RA with the velocity limit chosen so the TCP speed stays <= speed.
-    Raises IKNotConvergedError when a waypoint is out of reach."""
+    Raises IKNotConvergedError when a waypoint is out of reach (``partial``: only when the first
+    one is; otherwise the line ends at the last reachable waypoint)."""
     q = np.asarray(q_current, dtype=float)
     if distance <= 0:
         raise ValueError("distance must be positive")
@@ -78,6 +83,8 @@ def cartesian_line(
         p = T0[:3, 3] + u * (distance * k / n)
         r = ik.solve(model, wps[-1], T0[:3, :3], p, wps[-1], opts)
         if not r.converged(opts):
+            if partial and k > 1:
+                break
             raise IKNotConvergedError(f"Cartesian line: waypoint {k}/{n}", r.error)
         wps.append(r.q)
     return paced(np.array(wps), lim, distance / n, speed, dt)

@@ -356,12 +356,15 @@ def test_release_refuses_to_open_when_the_table_carries_nothing():
         w.register_key(k, access=py_trees.common.Access.WRITE)
     w.set("result", PlaceResult("pca"))
     w.set("contact", Contact(0.0, robot.q.tolist(), 0.9, [0.001, 0.001], -1.0, 0.0, [0.05, 0.05], "test", 1.0))
-    for _ in range(300):
+    messages = set()
+    for _ in range(1000):
         rel.tick_once()
+        messages.add(rel.feedback_message)
         if rel.status is not Status.RUNNING:
             break
         robot.advance(0.01)
     assert rel.status is Status.FAILURE and error().code.value == "not_supported"
+    assert "re-seating the object on the table" in messages  # it went down once more, then gave up
     assert robot.opened_at is None and robot.closed == 0
 
 

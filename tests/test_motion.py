@@ -181,3 +181,17 @@ def test_cartesian_line_keeps_orientation_and_speed(model, arm_poses):
     tcp = np.array([model.tcp_pose(p)[:3, 3] for p in traj.positions[::20]])
     speed = np.linalg.norm(np.diff(tcp, axis=0), axis=1) / (traj.times[20] - traj.times[0])
     assert speed.max() <= 0.05 * 1.15  # the TCP keeps (about) the commanded speed
+
+
+def test_an_arm_descent_ends_where_the_arm_stops_reaching_and_a_retreat_does_not():
+    from motion.errors import IKNotConvergedError
+    from place_skill.robot_profile import load_robot_profile
+
+    panda = load_robot_profile("panda").kinematics()
+    q = np.array(load_robot_profile("panda").scenario.nominal_seed)
+    z0 = panda.tcp_pose(q)[2, 3]
+    d = descent_plan(panda, q, 2.0, 0.05)  # 2 m down is out of any arm's reach
+    z1 = panda.tcp_pose(d.positions[-1])[2, 3]
+    assert 0.05 < z0 - z1 < 2.0
+    with pytest.raises(IKNotConvergedError):
+        retreat_plan(panda, q, 2.0, 0.05)

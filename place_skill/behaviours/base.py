@@ -18,7 +18,7 @@ import py_trees
 from py_trees.common import Access, Status
 
 from place_skill.config import DEFAULT_NAMESPACE, PlaceConfig
-from place_skill.errors import Failure, FailureCode
+from place_skill.errors import Failure, FailureCode, from_exception
 from place_skill.executor import thread_executor
 from place_skill.ports import PORTS, PlaceResult
 from place_skill.robot import Robot, carried_load
@@ -98,8 +98,7 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         try:
             self._start()
         except Exception as exc:
-            self._error = (FailureCode.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
-            self.logger.error(traceback.format_exc())
+            self._error = self._code_of(exc)
 
     def update(self) -> Status:
         if self.robot is None:
@@ -109,12 +108,19 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         try:
             status = self._step()
         except Exception as exc:
-            self.logger.error(traceback.format_exc())
-            return self.fail(FailureCode.INTERNAL_ERROR, f"{type(exc).__name__}: {exc}")
+            return self.fail(*self._code_of(exc))
         if status is not Status.RUNNING:
             self._finished = True
             self.result().phase_times[self.phase] = [self._t0, self.robot.now()]
         return status
+
+    def _code_of(self, exc: Exception) -> tuple[FailureCode, str]:
+        """A motion error keeps its code (``errors.MOTION_ERRORS``); anything else is a bug, logged
+        with its traceback."""
+        code = from_exception(exc)
+        if code is FailureCode.INTERNAL_ERROR:
+            self.logger.error(traceback.format_exc())
+        return code, f"{type(exc).__name__}: {exc}"
 
     def terminate(self, new_status: Status) -> None:
         if new_status == Status.INVALID and self.robot is not None and not self._finished:

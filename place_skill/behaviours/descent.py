@@ -115,7 +115,10 @@ class Descent:
             return self._end(code=FailureCode.MOTION_FAILED, message=f"descent blocked {1000 * lag:.0f} mm behind its command without a plausible contact")
         state, why = r.motion_state()
         if state is MotionState.DONE:
-            return self._end(code=FailureCode.NO_TABLE_CONTACT, message=f"no table contact within {self.travel:.3f} m of descent")
+            went = self.z_start - float(r.kinematics.tcp_pose(q)[2, 3])
+            limit = "max_travel" if went >= self.travel - 2e-3 else "the arm's reach"
+            return self._end(code=FailureCode.NO_TABLE_CONTACT,
+                             message=f"no table contact within {went:.3f} m of descent (limit: {limit})")
         if state is not MotionState.RUNNING:
             return self._end(code=FailureCode.MOTION_FAILED, message=f"descent {state.value}: {why}")
         return None

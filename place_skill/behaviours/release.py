@@ -8,8 +8,11 @@ while the gripper presses it down by P.
    (opening then would let that stored force kick a light object over). G rises slowly until the
    press is gone (load at least ``-PRESS_MARGIN``; without F/T: the pads back near their
    free-air reference), at most ``unload_travel``.
-2. **Supported?** The table must carry ``support_fraction`` of W, else ``not_supported``: the grip
-   stays closed. Without F/T the accepted contact (touch that persisted while holding) counts.
+2. **Supported?** The table must carry ``support_fraction`` of W. If it does not (the unloading
+   rose too far: an arm's Cartesian motion stops later than a torso), G goes down again at the
+   unloading speed, at most ``unload_travel``, until it does or the press exceeds ``RESEAT_PRESS``;
+   still not carried: ``not_supported``, the grip stays closed. Without F/T the accepted contact
+   (touch that persisted while holding) counts.
 3. **Open** while watching the wrist: if the table stops carrying ``support_fraction`` of W (the
    gripper takes the load back: the support gave way), or the load drops by more than
    ``drop_fraction`` of W (the object tips against a finger and pushes it up), the gripper
@@ -28,7 +31,7 @@ from py_trees.common import Status
 
 from estimators.types import Observation
 from estimators.window import window_estimate
-from motion.descent import retreat_plan
+from motion.descent import descent_plan, retreat_plan
 from motion.errors import MotionError
 from motion.rotation import Z
 from place_skill.behaviours.base import PhaseBehaviour
@@ -37,6 +40,7 @@ from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState
 
 PRESS_MARGIN = 0.3  # N of remaining press force at which the unloading stops
+RESEAT_PRESS = 1.0  # N of press at which going down again to re-seat the object stops
 STAY_TIME = 0.6  # s the open gripper must feel nothing after opening
 LEAN_FORCE = 0.3  # N
 MIN_WEIGHT = 0.15  # N: lighter loads are below the wrist's resolution; tactile evidence decides
@@ -61,6 +65,7 @@ class ReleaseAndRetract(PhaseBehaviour):
         self._stage = "unloading"
         self._tactile_guard, self._wrench_guard = self.guards()
         self._open_force = None
+        self._reseated = False
         self._open_done_at = None
         self._alarms = 0
         self._force = None
@@ -108,8 +113,20 @@ class ReleaseAndRetract(PhaseBehaviour):
             else:
                 self.feedback_message = "unloading the table contact"
                 return Status.RUNNING
+        if self._stage == "reseating":
+            state, _ = self.robot.motion_state()
+            if self._not_supported(f) is None or f < -RESEAT_PRESS or state is not MotionState.RUNNING:
+                self.robot.stop()
+                self._moving = False
+                self._stage = "checking"
+            else:
+                self.feedback_message = "re-seating the object on the table"
+                return Status.RUNNING
         if self._stage == "checking":
             if (why := self._not_supported(f)) is not None:
+                if self.weight is not None and not self._reseated:
+                    self._reseated, self._stage = True, "reseating"
+                    return self._reseat(q)
                 return self.fail(FailureCode.NOT_SUPPORTED, why)
             self._closed_at = self.robot.gripper_opening()
             self.robot.open_gripper()
@@ -169,6 +186,16 @@ class ReleaseAndRetract(PhaseBehaviour):
         except MotionError as exc:
             self._error = (from_exception(exc), f"no upward motion from here: {exc}")
             return False
+
+    def _reseat(self, q) -> Status:
+        """Start going down again by at most ``unload_travel`` at the unloading speed."""
+        try:
+            speed = min(self.unload_speed, self.config.retreat_speed)
+            self.execute(descent_plan(self.robot.kinematics, q, self.unload_travel, speed))
+        except MotionError as exc:
+            return self.fail(from_exception(exc), f"cannot go down again to re-seat the object: {exc}")
+        self.feedback_message = "re-seating the object on the table"
+        return Status.RUNNING
 
     def _retouch(self, tactile) -> Status:
         """Close the fingers on the object again once it had time to tip: they must stop where they
