@@ -16,8 +16,8 @@ from sim_harness.scenario import evaluation_arm_poses, sample_in_hand
 
 NAMESPACE = "/place_by_touch"
 PHASES = ("estimate", "align", "lower", "verify", "release")
-LABELS = {"estimate": "1 estimate (hand-over pose)", "align": "2 aligned", "lower": "3 table contact",
-          "verify": "4 verified flat", "release": "5 released, retracted"}
+LABELS = {"estimate": "estimate (hand-over pose)", "align": "aligned", "lower": "table contact",
+          "verify": "verified flat", "release": "released, retracted"}
 
 
 def run_demo(
@@ -50,7 +50,7 @@ def run_demo(
         if k == 1:
             state["target"] = h.world.tcp_pose()[:3, 3] - np.array([0.0, 0.0, 0.12])
             if pictures:
-                frames.append((LABELS["estimate"], snapshot(h.world, target=state["target"])))
+                frames.append((f"1 {LABELS['estimate']}", snapshot(h.world, target=state["target"])))
         obs = read(NAMESPACE, "observation")
         if obs is not None and state["tactile"] is None:
             e = read(NAMESPACE, "estimate")
@@ -63,8 +63,8 @@ def run_demo(
                 seen.add(ph)
                 t0, t1 = res.phase_times[ph]
                 say(f"[{t1 - h.start_time:6.2f} s] {ph:8s} done in {t1 - t0:5.2f} s  {_detail(ph, res)}")
-                if pictures and ph in ("align", "lower", "verify"):
-                    frames.append((LABELS[ph], snapshot(h.world, target=state["target"])))
+                if pictures and (ph in ("align", "lower") or (ph == "verify" and config.get("verify_contact"))):
+                    frames.append((f"{len(frames) + 1} {LABELS[ph]}", snapshot(h.world, target=state["target"])))
         if res.failure_code and "failed" not in seen:
             seen.add("failed")
             say(f"[{h.world.time - h.start_time:6.2f} s] FAILED in {res.failed_phase}: {res.failure_code}: {res.failure_message}")
@@ -77,7 +77,8 @@ def run_demo(
     try:
         files = {}
         if pictures:
-            frames.append((LABELS["release"] if res.tree_status == "SUCCESS" else "end (failed)", snapshot(world, target=state.get("target"))))
+            last = LABELS["release"] if res.tree_status == "SUCCESS" else "end (failed)"
+            frames.append((f"{len(frames) + 1} {last}", snapshot(world, target=state.get("target"))))
             est = read(NAMESPACE, "estimate")
             z_p = est.z_p_G if est is not None and est.R_GO is not None else None
             title = f"{spec.name}, {estimator}: {'placed upright' if res.success else 'NOT placed'}" + (

@@ -80,3 +80,13 @@ def test_a_bad_node_parameter_is_one_error_line_not_a_crash():
     assert any(line.startswith("error:") and "descent_speed" in line for line in r.stderr.splitlines()), r.stderr
     r = run("ros", "sim", "--ros-args", "-p", "object:=teapot", timeout=120)
     assert r.returncode == 2 and "unknown object 'teapot'" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_ros_page_lists_the_parameters_the_nodes_declare():
+    from pathlib import Path
+
+    from apps.ros_parameters import markdown
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "ros.md").read_text()
+    for node in ("skill", "sim"):
+        assert markdown(node).strip() in page, f"docs/ros.md is out of date for the {node} node: python -m apps.ros_parameters"

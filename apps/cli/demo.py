@@ -28,8 +28,8 @@ def add_parser(sub) -> None:
     d.add_argument("--seed", type=seed, default=0)
     d.add_argument("--theta", type=finite_float(-80, 80), default=None, help="in-hand angle in deg, -80..80 (default: from the seed)")
     d.add_argument("--arm-pose", type=int, default=None, help="placing pose index (default: seed modulo the number of poses)")
-    d.add_argument("--no-verify", action="store_true", help="skip verify-and-correct at contact")
-    d.add_argument("--no-probe", action="store_true", help="fail on a low-confidence estimate instead of probing")
+    d.add_argument("--verify", action="store_true", help="verify (and correct) the tilt at contact (off by default: measured not to help)")
+    d.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
     add_robot_args(d)
     d.add_argument("--out", type=Path, default=Path("out/demo"))
     d.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -63,7 +63,7 @@ def run(a: argparse.Namespace) -> int:
 
     try:
         d = run_demo(a.object, a.estimator, a.seed, out, a.objects_file, a.theta, a.arm_pose, say(a), robot=a.robot,
-                     sensor=sensor, verify_contact=not a.no_verify, probe_on_low_confidence=not a.no_probe)
+                     sensor=sensor, verify_contact=a.verify, probe_on_low_confidence=a.probe)
     except ObjectDoesNotFitError as exc:
         raise UserError(f"argument --theta: {exc}") from None
     (out / "result.json").write_text(json.dumps(d, indent=2, default=float))
