@@ -68,3 +68,20 @@ def result_to_dict(r) -> dict:
         "confidence": n(r.confidence), "correction_angle": n(r.correction_angle), "contact_height": n(r.contact_height),
         "residual_tilt": n(r.residual_tilt), "phase_durations": dict(zip(r.phase_names, r.phase_durations, strict=False)),
     }
+
+
+def action_type():
+    """The generated action type, or None when the interface package was not built (make interfaces)."""
+    try:
+        from place_by_touch_interfaces.action import PlaceByTouch
+
+        return PlaceByTouch
+    except ImportError:
+        return None
+
+
+def json_default(o):
+    """json.dumps ``default``: arrays as lists, anything else as its string."""
+    if isinstance(o, np.ndarray | np.generic):
+        return o.tolist()
+    return str(o)

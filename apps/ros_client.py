@@ -35,8 +35,8 @@ def place(a) -> int:
     import rclpy
     from rclpy.action import ActionClient
 
+    from apps.ros_action import action_type as _action_type
     from apps.ros_action import result_to_dict
-    from apps.ros_skill import _action_type
 
     A = _action_type()
     if A is None:

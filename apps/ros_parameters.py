@@ -144,6 +144,22 @@ def help_text(node: str) -> str:
     return "\n".join(lines)
 
 
+def goal_overrides(parameters, allowed, check) -> dict:
+    """A goal's rcl_interfaces/Parameter[] -> {name: checked value}; ValueError with the reason for
+    a name outside ``allowed``, a wrong type, or a value ``check(name, value)`` refuses."""
+    from rclpy.parameter import parameter_value_to_python
+
+    params, out = table("skill"), {}
+    for p in parameters:
+        if p.name not in allowed:
+            raise ValueError(f"goal parameter {p.name!r} cannot be set per goal; allowed: {', '.join(allowed)}")
+        value = params[p.name].coerce(parameter_value_to_python(p.value))
+        if (why := check(p.name, value)) is not None:
+            raise ValueError(why)
+        out[p.name] = value
+    return out
+
+
 def markdown(node: str) -> str:
     name, params = NODES[node]
     rows = [f"| `{p.name}` | {p.kind} | {'' if p.default == '' else p.default} | {p.range_text()} | {'yes' if not p.read_only else ''} | {p.description} |"

@@ -22,22 +22,22 @@ from __future__ import annotations
 import json
 import threading
 
-import numpy as np
 import py_trees
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from py_trees.common import Access, Status
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from apps import ros_parameters
+from apps.ros_action import action_type as _action_type
+from apps.ros_action import json_default as _json_default
 from place_skill.config import (
     BLACKBOARD_PARAMETERS,
     CARTESIAN_SPEED_LIMIT,
@@ -46,28 +46,11 @@ from place_skill.config import (
 )
 from place_skill.ports import OUTPUTS, read_result
 from place_skill.robot_profile import load_robot_profile
-from place_skill.ros.robot import RosRobot, RosTopics
+from place_skill.ros.robot import RosRobot
 from trees import create_place_by_touch
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
-REJECTION_MEMORY = 5.0  # s a rejected pad image keeps the diagnostics at WARN
 TIMEOUT_KEYS = ("estimate_timeout", "align_timeout", "lower_timeout", "verify_timeout", "release_timeout")
-
-
-def _action_type():
-    """The generated action type, or None when the interface package was not built (make interfaces)."""
-    try:
-        from place_by_touch_interfaces.action import PlaceByTouch
-
-        return PlaceByTouch
-    except ImportError:
-        return None
-
-
-def _json_default(o):
-    if isinstance(o, np.ndarray | np.generic):
-        return o.tolist()
-    return str(o)
 
 
 class PlaceSkillNode(Node):
@@ -78,13 +61,7 @@ class PlaceSkillNode(Node):
         if (why := validate_parameter("estimator", self.prm["estimator"])) is not None:
             raise ValueError(f"parameter 'estimator': {why}")
         profile = load_robot_profile(self.prm["robot"])
-        layout = None
-        if self.prm["sensor"]:
-            from estimators.sensor_profile import load_sensor_profile
-
-            layout = load_sensor_profile(self.prm["sensor"]).layout
-        topics = RosTopics.for_profile(profile, **{k: self.prm[f"topics.{k}"] for k in RosTopics.__dataclass_fields__})
-        self.robot = RosRobot(self, profile, topics, self.prm["sensor_max_age"], layout)
+        self.robot = RosRobot.from_parameters(self, profile, self.prm)
         m = self.robot.kinematics
         self.max_descent_speed = float(m.limits.velocity[m.lift_index]) if m.lift_index is not None else CARTESIAN_SPEED_LIMIT
         self._writer = py_trees.blackboard.Client(name="ros_parameters", namespace=namespace)
@@ -149,17 +126,8 @@ class PlaceSkillNode(Node):
 
     def _overrides(self, parameters) -> dict:
         """rcl_interfaces/Parameter[] of a goal -> checked values; raises ValueError with the reason."""
-        table, out = ros_parameters.table("skill"), {}
-        for p in parameters:
-            if p.name not in BLACKBOARD_PARAMETERS:
-                raise ValueError(f"goal parameter {p.name!r} cannot be set per goal; allowed: {', '.join(BLACKBOARD_PARAMETERS)}")
-            value = table[p.name].coerce(parameter_value_to_python(p.value))
-            if (why := self._check(p.name, value)) is not None:
-                raise ValueError(why)
-            out[p.name] = value
-        return out
+        return ros_parameters.goal_overrides(parameters, BLACKBOARD_PARAMETERS, self._check)
 
-    # -- runs -------------------------------------------------------------------------------
     def begin(self, estimator: str = "", parameters=()) -> tuple[int | None, str]:
         """Start a run (node parameters, then the goal's). Returns (run id, message); id None if refused."""
         with self._lock:
@@ -294,35 +262,19 @@ class PlaceSkillNode(Node):
 
     # -- introspection ----------------------------------------------------------------------
     def _publish_tree(self) -> None:
-        snap = json.dumps({
-            "status": self.root.status.name, "running": self.running,
-            "tip": self.root.tip().name if self.root.tip() is not None else None,
-            "phases": [{"name": c.name, "status": c.status.name} for c in self.root.children],
-        })
+        from apps.ros_status import tree_snapshot
+
+        snap = tree_snapshot(self.root, self.running)
         if snap != self._snapshot:
             self._snapshot = snap
             self.tree_pub.publish(String(data=snap))
 
     def _diagnostics(self) -> None:
-        st = DiagnosticStatus(name=f"{self.get_name()}: skill", hardware_id="place_by_touch")
-        tip = self.root.tip().name if self.root.tip() is not None else ""
-        status = self.root.status.name
-        st.level, st.message = DiagnosticStatus.OK, "running" if self.running else "idle"
-        if self.last_result and not self.last_result.get("success") and not self.running:
-            st.level = DiagnosticStatus.ERROR
-            st.message = f"last run failed: {self.last_result.get('failure_code')}: {self.last_result.get('failure_message')}"
-        r = self.robot
-        if r.rejected is not None and r.rejected_at is not None and r.now() - r.rejected_at < REJECTION_MEMORY:
-            st.level = max(st.level, DiagnosticStatus.WARN)
-            st.message = f"pad image rejected: {r.rejected}"
-        st.values = [KeyValue(key="tree_status", value=status), KeyValue(key="running_behaviour", value=tip),
-                     KeyValue(key="estimator", value=str(self._writer.get("estimator")))]
-        for key in ("joints", "left", "right", "wrench", "mocap"):
-            age = r.age(key)
-            st.values.append(KeyValue(key=f"age.{key}", value="never" if age is None else f"{age:.3f}"))
-        arr = DiagnosticArray()
+        from apps.ros_status import diagnostics
+
+        arr = diagnostics(f"{self.get_name()}: skill", self.root, self.running, self.last_result, self.robot,
+                          str(self._writer.get("estimator")))
         arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [st]
         self.diag_pub.publish(arr)
 
 

@@ -1,7 +1,9 @@
 """Start race under load: the simulator and the skill node (default parameters, use_sim_time) as
 processes, plus a CPU burner; N times: hand-over, then a PlaceByTouch goal right away. Prints how
 many runs got past the start (no sensor_dropout before the first motion), how many placed the
-object upright (the simulator's judge), the failure codes and the largest wrist load change.
+object upright (the simulator's judge), the failure codes, and the first goal's wall time and
+alignment phase (robot clock: planning included) against the later ones'. Every hand-over has the
+simulator's same seed, so the runs are the same episode: the first differs only by being first.
 
     .venv/bin/python bench/bench_ros_start.py [runs] [--no-load]
 """
@@ -12,8 +14,10 @@ import collections
 import json
 import multiprocessing as mp
 import os
+import statistics
 import subprocess
 import sys
+import time
 
 os.environ.setdefault("ROS_DOMAIN_ID", "94")
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -54,15 +58,19 @@ def main(runs: int, load: bool) -> None:
         assert client.wait_for_server(timeout_sec=90)
         if burner is not None:
             burner.start()
-        codes, started, upright, moved = collections.Counter(), 0, 0, []
+        codes, started, upright, moved, walls, aligns = collections.Counter(), 0, 0, [], [], []
         for k in range(runs):
             assert call(node, "/place_by_touch_sim/handover").success
+            t_goal = time.perf_counter()
             f = client.send_goal_async(PlaceByTouch.Goal())
             rclpy.spin_until_future_complete(node, f, timeout_sec=20)
             res = f.result().get_result_async()
             rclpy.spin_until_future_complete(node, res, timeout_sec=120)
             r = res.result().result
+            walls.append(time.perf_counter() - t_goal)
             full = json.loads(r.result_json or "{}")
+            a = full.get("phase_times", {}).get("align")
+            aligns.append(a[1] - a[0] if a else float("nan"))
             codes[r.failure_code or "success"] += 1
             early = r.failure_code in ("sensor_dropout", "sensor_invalid") and r.failed_phase == "estimate"
             started += not early
@@ -72,6 +80,10 @@ def main(runs: int, load: bool) -> None:
             print(f"run {k}: {r.failure_code or 'success'} {r.failure_message[:90]}", file=sys.stderr, flush=True)
         print(f"{runs} runs{' with a CPU burner' if load else ''}: {started} started without a sensor failure, "
               f"{upright} placed upright (judged); outcomes {dict(codes)}")
+        if runs > 1:
+            print(f"first goal: {walls[0]:.2f} s wall, align {aligns[0]:.2f} s; later goals (median): "
+                  f"{statistics.median(walls[1:]):.2f} s wall, align {statistics.median(aligns[1:]):.2f} s; "
+                  f"first/later wall {walls[0] / statistics.median(walls[1:]):.2f}")
     finally:
         stop.set()
         node.destroy_node()

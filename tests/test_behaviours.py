@@ -398,3 +398,22 @@ def test_without_the_retouch_the_release_ends_after_the_stay_check():
     root = build(robot, retouch=False)
     assert tick_until_done(root, robot) is Status.SUCCESS
     assert robot.closed == 0 and result().retouch_offset is None
+
+
+def test_a_re_estimate_that_cannot_be_trusted_is_no_success():
+    """The fingers close where they held the object, but the pads now show a patch without an axis
+    (PCA refuses it): standing is not shown, so the run fails instead of reporting success."""
+
+    class Regripped(FakeRobot):
+        def close_gripper(self):
+            super().close_gripper()
+            r, c = np.mgrid[0:16, 0:16]
+            disc = (((r - 7.5) ** 2 + (c - 7.5) ** 2) < 16).astype(np.float32) * 0.5
+            self.image = np.stack([disc, disc])
+
+    robot = Regripped(theta=0.5, contact_height=CONTACT)
+    root = build(robot)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    e = error()
+    assert e.code.value == "placement_unconfirmed" and e.phase == "release" and "low_confidence" in e.message, e
+    assert not result().success and robot.closed >= 1

@@ -148,7 +148,10 @@ def test_action_goal_feedback_in_every_phase_and_result(ros_env):
     assert any(f.touched and f.contact_height > 0.5 for f in fbs)
     assert abs((r.placing_normal.x ** 2 + r.placing_normal.y ** 2 + r.placing_normal.z ** 2) - 1) < 1e-6
     assert set(r.phase_names) >= {"estimate", "align", "lower", "release"} and all(d >= 0 for d in r.phase_durations)
-    assert r.FAILURE_OBJECT_MOVED == "object_moved"
+    from place_skill.errors import FailureCode
+
+    for code in FailureCode:  # the action names every failure code the skill can report
+        assert getattr(r, f"FAILURE_{code.name}") == code.value, code
     v = judge(node)
     assert v["upright"] and v["on_table"] and not v["touching_gripper"]
 

@@ -19,9 +19,14 @@ while the gripper presses it down by P.
    re-closes and the phase fails with ``object_dropped``.
 4. **Stayed?** After opening, for ``STAY_TIME`` s, nothing may push on the open gripper (a wrist
    force beyond ``LEAN_FORCE`` or a third of W: the object tipping against a finger), else it
-   re-closes and fails with ``object_dropped``; then G retreats by ``retreat_distance``; success
-   only after the retreat is done. A tilted object that tips when let go reaches a finger within
-   that time (the open fingers stand 2-3 cm from it): success is reported only for one that stood.
+   re-closes and fails with ``object_dropped``.
+5. **Re-touch** (``retouch``, on by default): the fingers close again. They must stop within
+   ``RETOUCH_TOLERANCE`` of where they held the object (else ``object_moved``), and the run's
+   estimator re-estimates the re-gripped object: no trusted estimate -> ``placement_unconfirmed``;
+   more than ``stay_tilt`` from vertical -> ``object_moved`` (both: the object is held again).
+   Then the gripper opens again and G retreats by ``retreat_distance``; success only after the
+   retreat is done. Known gap (docs/safety.md): a box that tips over *in the plane of the pads*
+   keeps the closing width and can be re-estimated as standing.
 """
 
 from __future__ import annotations
@@ -29,12 +34,10 @@ from __future__ import annotations
 import numpy as np
 from py_trees.common import Status
 
-from estimators.types import Observation
-from estimators.window import window_estimate
 from motion.descent import descent_plan, retreat_plan
 from motion.errors import MotionError
-from motion.rotation import Z
 from place_skill.behaviours.base import PhaseBehaviour
+from place_skill.behaviours.retouch import Retouch
 from place_skill.config import validate_parameter
 from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState
@@ -45,14 +48,9 @@ STAY_TIME = 0.6  # s the open gripper must feel nothing after opening
 LEAN_FORCE = 0.3  # N
 MIN_WEIGHT = 0.15  # N: lighter loads are below the wrist's resolution; tactile evidence decides
 ALARM_FRAMES = 3  # frames a release alarm must hold (the object settling as the fingers let go jolts the wrist for ~1)
-RETOUCH_TIMEOUT = 1.5  # s the re-closing fingers have to find the object again (they close from open in ~0.9 s)
-RETOUCH_SETTLE = 0.2  # s the fingers must have stood still (or the pads touched) before the verdict
-RETOUCH_TOLERANCE = 0.003  # m the re-closed fingers may stop narrower than they held the object
-STAY_FRAMES = 10  # frames of the re-gripped object the re-estimate takes its median over
-TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that counts as touching (no opening reported)
 
 
-class ReleaseAndRetract(PhaseBehaviour):
+class ReleaseAndRetract(Retouch, PhaseBehaviour):
     phase = "release"
 
     def __init__(self, name: str = "ReleaseAndRetract", unload_travel: float = 0.006, unload_speed: float = 0.002,
@@ -196,73 +194,6 @@ class ReleaseAndRetract(PhaseBehaviour):
             return self.fail(from_exception(exc), f"cannot go down again to re-seat the object: {exc}")
         self.feedback_message = "re-seating the object on the table"
         return Status.RUNNING
-
-    def _retouch(self, tactile) -> Status:
-        """Close the fingers on the object again once it had time to tip: they must stop where they
-        held it before opening (within RETOUCH_TOLERANCE), else it moved or fell: fail, holding
-        whatever they caught. A gripper that reports no opening is judged by the pads' touch."""
-        now = self.robot.now()
-        opening = self.robot.gripper_opening()
-        self._openings.append((now, opening))
-        if opening is None or self._closed_at is None:
-            touching = self._touching(tactile)
-            settled = touching and (self._touching_since is not None and now - self._touching_since >= RETOUCH_SETTLE)
-            self._touching_since = (self._touching_since or now) if touching else None
-        else:
-            old = [o for t, o in self._openings if now - t >= RETOUCH_SETTLE]
-            settled = bool(old) and abs(old[-1] - opening) < 2e-4
-        if not settled:
-            if now - self._retouch_at > RETOUCH_TIMEOUT:
-                return self.fail(FailureCode.OBJECT_MOVED, "the re-closing fingers found nothing where the object "
-                                                           "stood: it fell after the release")
-            self.feedback_message = "re-touching the object"
-            return Status.RUNNING
-        if opening is not None and self._closed_at is not None:
-            moved = self._closed_at - opening
-            self.result().retouch_offset = float(moved)
-            if moved > RETOUCH_TOLERANCE:
-                return self.fail(FailureCode.OBJECT_MOVED, f"the re-closing fingers stopped {1000 * moved:.1f} mm "
-                                                           "narrower than they held the object: it moved or fell "
-                                                           "after the release")
-        elif not self._touching(tactile):
-            return self.fail(FailureCode.OBJECT_MOVED, "the re-closing pads found nothing: the object fell after the release")
-        if (est := self._stay_estimator()) is not None:
-            q = self.robot.joint_positions()
-            R_WG = self.robot.kinematics.tcp_pose(q)[:3, :3]
-            mocap = self.robot.mocap() if est.needs_mocap else None
-            self._regrip.append(Observation(np.asarray(tactile, dtype=float), R_WG, self.contact.free_wrench if est.needs_wrench else None, now, mocap,
-                                            self.robot.pad_layout))
-            if len(self._regrip) < STAY_FRAMES:
-                self.feedback_message = "re-estimating the standing object"
-                return Status.RUNNING
-            again = window_estimate(est, self._regrip, self.config.estimate_max_jump)
-            if again.ok:
-                tilt = float(np.arccos(np.clip((R_WG @ again.z_p_G) @ Z, -1.0, 1.0)))
-                self.result().stay_tilt = tilt
-                if tilt > self.config.stay_tilt:
-                    return self.fail(FailureCode.OBJECT_MOVED, f"re-estimated after the release, the placing normal is "
-                                                               f"{tilt:.2f} rad from vertical (> {self.config.stay_tilt}): "
-                                                               "the object fell over; it is held again")
-        self.robot.open_gripper()
-        self._stage = "reopening"
-        self.feedback_message = "the object stood still: opening again"
-        return Status.RUNNING
-
-    def _stay_estimator(self):
-        """The run's estimator if it can judge a re-gripped object (it reads the pads or the
-        motion capture; an F/T-only one cannot: the table carries the object), else None."""
-        e = self.get("estimate")
-        if e is None or not e.ok:
-            return None
-        est = next((v for v in self._cache.values() if v.name == e.estimator), None)
-        if est is None or not (est.needs_tactile or est.needs_mocap):
-            return None
-        return est
-
-    def _touching(self, tactile) -> bool:
-        """Both pads loaded beyond their free-air reference (no opening reported)."""
-        change = np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1) - np.asarray(self.contact.reference)
-        return bool(np.all(change > TOUCH_CHANGE))
 
     def _unloaded(self, tactile, f) -> bool:
         if f is not None and self.weight is not None:

@@ -100,6 +100,18 @@ class RosRobot:
         self._open_since: float | None = None
         self.last_tactile_arrival: float | None = None  # arrival (s) of the older pad image last read
 
+    @classmethod
+    def from_parameters(cls, node: Node, profile: RobotProfile, prm: dict) -> RosRobot:
+        """The robot of the skill node's parameters: ``sensor`` ('' = the profile's), ``sensor_max_age``
+        and ``topics.<name>`` ('' = the profile's)."""
+        layout = None
+        if prm.get("sensor"):
+            from estimators.sensor_profile import load_sensor_profile
+
+            layout = load_sensor_profile(prm["sensor"]).layout
+        topics = RosTopics.for_profile(profile, **{k: prm[f"topics.{k}"] for k in RosTopics.__dataclass_fields__})
+        return cls(node, profile, topics, prm["sensor_max_age"], layout)
+
     # -- storage ----------------------------------------------------------------------------
     def _store(self, key: str, msg) -> None:
         t = self.now()

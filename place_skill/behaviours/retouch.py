@@ -1,0 +1,92 @@
+"""The release's re-touch (``ReleaseAndRetract``, step 5): after the stay time the fingers close
+on the object again; where they stop and what the run's estimator says of the re-gripped object
+decide whether it stood still. Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
+whose state (``contact``, ``_closed_at``, ``_cache``, ``_stage``) it reads."""
+
+from __future__ import annotations
+
+import numpy as np
+from py_trees.common import Status
+
+from estimators.types import Observation
+from estimators.window import window_estimate
+from motion.rotation import Z
+from place_skill.errors import FailureCode
+
+RETOUCH_TIMEOUT = 1.5  # s the re-closing fingers have to find the object again (they close from open in ~0.9 s)
+RETOUCH_SETTLE = 0.2  # s the fingers must have stood still (or the pads touched) before the verdict
+RETOUCH_TOLERANCE = 0.003  # m the re-closed fingers may stop narrower than they held the object
+STAY_FRAMES = 10  # frames of the re-gripped object the re-estimate takes its median over
+TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that counts as touching (no opening reported)
+
+
+class Retouch:
+    def _retouch(self, tactile) -> Status:
+        """Close the fingers on the object again once it had time to tip: they must stop where they
+        held it before opening (within RETOUCH_TOLERANCE), else it moved or fell: fail, holding
+        whatever they caught. A gripper that reports no opening is judged by the pads' touch."""
+        now = self.robot.now()
+        opening = self.robot.gripper_opening()
+        self._openings.append((now, opening))
+        if opening is None or self._closed_at is None:
+            touching = self._touching(tactile)
+            settled = touching and (self._touching_since is not None and now - self._touching_since >= RETOUCH_SETTLE)
+            self._touching_since = (self._touching_since or now) if touching else None
+        else:
+            old = [o for t, o in self._openings if now - t >= RETOUCH_SETTLE]
+            settled = bool(old) and abs(old[-1] - opening) < 2e-4
+        if not settled:
+            if now - self._retouch_at > RETOUCH_TIMEOUT:
+                return self.fail(FailureCode.OBJECT_MOVED, "the re-closing fingers found nothing where the object "
+                                                           "stood: it fell after the release")
+            self.feedback_message = "re-touching the object"
+            return Status.RUNNING
+        if opening is not None and self._closed_at is not None:
+            moved = self._closed_at - opening
+            self.result().retouch_offset = float(moved)
+            if moved > RETOUCH_TOLERANCE:
+                return self.fail(FailureCode.OBJECT_MOVED, f"the re-closing fingers stopped {1000 * moved:.1f} mm "
+                                                           "narrower than they held the object: it moved or fell "
+                                                           "after the release")
+        elif not self._touching(tactile):
+            return self.fail(FailureCode.OBJECT_MOVED, "the re-closing pads found nothing: the object fell after the release")
+        if (est := self._stay_estimator()) is not None:
+            q = self.robot.joint_positions()
+            R_WG = self.robot.kinematics.tcp_pose(q)[:3, :3]
+            mocap = self.robot.mocap() if est.needs_mocap else None
+            self._regrip.append(Observation(np.asarray(tactile, dtype=float), R_WG, self.contact.free_wrench if est.needs_wrench else None, now, mocap,
+                                            self.robot.pad_layout))
+            if len(self._regrip) < STAY_FRAMES:
+                self.feedback_message = "re-estimating the standing object"
+                return Status.RUNNING
+            again = window_estimate(est, self._regrip, self.config.estimate_max_jump)
+            if not again.ok:  # no trusted estimate of the re-gripped object: standing is not shown
+                return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"the re-estimate of the re-gripped object came back "
+                                                                    f"{again.status.value} ({again.reason}): cannot confirm "
+                                                                    "that it stands; it is held again")
+            tilt = float(np.arccos(np.clip((R_WG @ again.z_p_G) @ Z, -1.0, 1.0)))
+            self.result().stay_tilt = tilt
+            if tilt > self.config.stay_tilt:
+                return self.fail(FailureCode.OBJECT_MOVED, f"re-estimated after the release, the placing normal is "
+                                                           f"{tilt:.2f} rad from vertical (> {self.config.stay_tilt}): "
+                                                           "the object fell over; it is held again")
+        self.robot.open_gripper()
+        self._stage = "reopening"
+        self.feedback_message = "the object stood still: opening again"
+        return Status.RUNNING
+
+    def _stay_estimator(self):
+        """The run's estimator if it can judge a re-gripped object (it reads the pads or the
+        motion capture; an F/T-only one cannot: the table carries the object), else None."""
+        e = self.get("estimate")
+        if e is None or not e.ok:
+            return None
+        est = next((v for v in self._cache.values() if v.name == e.estimator), None)
+        if est is None or not (est.needs_tactile or est.needs_mocap):
+            return None
+        return est
+
+    def _touching(self, tactile) -> bool:
+        """Both pads loaded beyond their free-air reference (no opening reported)."""
+        change = np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1) - np.asarray(self.contact.reference)
+        return bool(np.all(change > TOUCH_CHANGE))
