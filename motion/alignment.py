@@ -126,7 +126,8 @@ def plan_alignment(
 ) -> AlignmentPlan:
     """Everything between an estimate and a trajectory: R^G_G' from the placing normal z_p^G,
     feasibility check, multi-seed IK (TCP kept in place), path, TOPP-RA timing.
-    Raises InfeasibleTargetError, IKNotConvergedError, ParameterisationError, LimitsViolatedError."""
+    Raises InfeasibleTargetError, IKNotConvergedError, ParameterisationError, LimitsViolatedError.
+    (Long: the paper's pipeline in its order, feasibility -> IK -> path -> TOPP-RA, one place to read it.)"""
     q_current = np.asarray(q_current, dtype=float)
     if not model.limits.within(q_current, tol=1e-6):
         raise LimitsViolatedError("current configuration is outside the joint limits")

@@ -67,7 +67,8 @@ def solve_batch(
     q_posture: np.ndarray,
     options: IKOptions = IKOptions(),
 ) -> list[IKResult]:
-    """IK from every row of ``seeds`` (S, nq) towards T_WG = (R_target, p_target)."""
+    """IK from every row of ``seeds`` (S, nq) towards T_WG = (R_target, p_target). (Long: one
+    vectorised damped-least-squares loop; splitting it would copy its state around.)"""
     lim = model.limits
     lo = np.minimum(lim.lower + options.limit_margin, (lim.lower + lim.upper) / 2)
     hi = np.maximum(lim.upper - options.limit_margin, (lim.lower + lim.upper) / 2)

@@ -26,7 +26,8 @@ def run_demo(
     say: Callable[[str], None] = print, pictures: bool = True, robot: str | None = None, sensor: str | None = None,
     **config,
 ) -> dict:
-    """One episode; returns the episode's record (``EpisodeResult.as_dict()``) plus the files."""
+    """One episode; returns the episode's record (``EpisodeResult.as_dict()``) plus the files.
+    (Long because its storyboard hook lives inside it, sharing the episode's state.)"""
     from sim_harness.render import save_pads, save_storyboard, snapshot
     from trees.render import render_tree
 

@@ -80,7 +80,7 @@ def run_episode(
 
     ``world=None`` builds a fresh SimWorld (50 ms), which makes the episode independent of what
     ran before: pybullet's contact state carries history across bodies in one world. The caller
-    owns ``harness.world`` and closes it."""
+    owns ``harness.world`` and closes it. (Long: one episode's steps in their order, read top-down.)"""
     import py_trees
 
     from trees import create_place_by_touch

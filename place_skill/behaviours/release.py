@@ -98,6 +98,8 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         return q, tactile, self.load(wrench, q)
 
     def _step(self) -> Status:
+        """The release's stage machine (unloading, reseating, checking, opening, staying, retouch,
+        reopening, retreating), one stage after the other. (Long: the stages read top-down.)"""
         got = self._read()
         if isinstance(got, Status):
             return got
