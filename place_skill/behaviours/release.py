@@ -99,7 +99,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
 
     def _step(self) -> Status:
         """The release's stage machine (unloading, reseating, checking, opening, staying, retouch,
-        reopening, retreating), one stage after the other. (Long: the stages read top-down.)"""
+        reopening, leaving, retracting), one stage after the other. (Long: the stages read top-down.)"""
         got = self._read()
         if isinstance(got, Status):
             return got
