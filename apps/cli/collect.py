@@ -7,8 +7,7 @@ from pathlib import Path
 
 from apps.cli.common import (
     UserError,
-    add_backend_args,
-    add_robot_args,
+    add_batch_args,
     emit,
     load_profiles,
     make_backend,
@@ -26,11 +25,7 @@ def add_parser(sub) -> None:
     c.add_argument("--samples", type=positive_int, default=1600, help="total samples, split evenly over the objects")
     c.add_argument("--seed", type=seed, default=0)
     c.add_argument("--no-randomise", action="store_true", help="use the sensor profile's calibrated values for every sample")
-    add_robot_args(c)
-    add_backend_args(c)
-    c.add_argument("--out", type=Path, default=Path("out/dataset.npz"), help="dataset file (.npz)")
-    c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    c.add_argument("--no-progress", action="store_true")
+    add_batch_args(c, Path("out/dataset.npz"))
     c.set_defaults(func=run)
 
 

@@ -132,6 +132,16 @@ def add_backend_args(p) -> None:
     p.add_argument("--cpus-per-task", type=finite_float(0.01, 64), default=1.0, help="CPUs Ray reserves per task (default 1)")
 
 
+def add_batch_args(p, out: Path) -> None:
+    """The arguments every batch command (collect, evaluate, faults) shares: robot and sensor,
+    backend, ``--out`` (default ``out``), ``--json`` and ``--no-progress``."""
+    add_robot_args(p)
+    add_backend_args(p)
+    p.add_argument("--out", type=Path, default=out, help=f"output (default {out})")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
+
+
 def load_profiles(a) -> tuple:
     """(robot profile, sensor profile name) of the arguments, as UserErrors when invalid."""
     from estimators.sensor_profile import SensorProfileError, load_sensor_profile

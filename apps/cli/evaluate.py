@@ -7,8 +7,7 @@ from pathlib import Path
 
 from apps.cli.common import (
     UserError,
-    add_backend_args,
-    add_robot_args,
+    add_batch_args,
     emit,
     finite_float,
     load_profiles,
@@ -30,11 +29,7 @@ def add_parser(sub) -> None:
     e.add_argument("--perturb", type=finite_float(0, 1.5), default=0.0, help="turn every estimate by +-this many rad about y_G")
     e.add_argument("--verify", action="store_true", help="verify (and correct) the tilt at contact (off by default: measured not to help)")
     e.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
-    add_robot_args(e)
-    add_backend_args(e)
-    e.add_argument("--out", type=Path, default=Path("out/eval"))
-    e.add_argument("--json", action="store_true")
-    e.add_argument("--no-progress", action="store_true")
+    add_batch_args(e, Path("out/eval"))
     e.set_defaults(func=run)
 
 

@@ -7,8 +7,7 @@ from pathlib import Path
 
 from apps.cli.common import (
     UserError,
-    add_backend_args,
-    add_robot_args,
+    add_batch_args,
     emit,
     load_profiles,
     make_backend,
@@ -26,11 +25,7 @@ def add_parser(sub) -> None:
     f.add_argument("--episodes", type=positive_int, default=300)
     f.add_argument("--seed", type=seed, default=0)
     f.add_argument("--estimator", default="tactile")
-    add_robot_args(f)
-    add_backend_args(f)
-    f.add_argument("--out", type=Path, default=Path("out/faults"))
-    f.add_argument("--json", action="store_true")
-    f.add_argument("--no-progress", action="store_true")
+    add_batch_args(f, Path("out/faults"))
     f.set_defaults(func=run)
 
 
