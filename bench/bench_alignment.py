@@ -2,7 +2,7 @@
 feasible corrective rotations of 0-80 deg from the five evaluation placing poses: median and p95
 time, success rate, and the TCP drift of both path kinds. Budget (DESIGN.md): < 50 ms median.
 
-    .venv/bin/python bench/bench_alignment.py [N]
+    .venv/bin/python bench/bench_alignment.py [N] [--robot tiago|panda|FILE]
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ import numpy as np
 
 from motion.alignment import AlignmentOptions, check_object_below_wrist, plan_alignment, tcp_drift
 from motion.errors import InfeasibleTargetError, MotionError
-from motion.kinematics import RobotModel
 from motion.rotation import Z, axis_angle, corrective_rotation
 from sim_harness.scenario import evaluation_arm_poses
 
@@ -37,9 +36,13 @@ def feasible_targets(model, poses, n: int, seed: int = 0):
     return out, infeasible
 
 
-def main(n: int = 100) -> None:
-    model = RobotModel()
-    poses = [np.array(p.q) for p in evaluation_arm_poses()]
+def main(n: int = 100, robot: str = "tiago") -> None:
+    from place_skill.robot_profile import load_robot_profile
+
+    profile = load_robot_profile(robot)
+    model = profile.kinematics()
+    poses = [np.array(p.q) for p in evaluation_arm_poses(profile)]
+    print(f"robot {profile.name}")
     targets, infeasible = feasible_targets(model, poses, n)
     times, ok, drift = [], 0, {"kept_in_place": [], "joint_line": []}
     for q, zp in targets:
@@ -61,7 +64,7 @@ def main(n: int = 100) -> None:
         v = np.array(v) * 1e3
         print(f"  TCP drift, {k:13s}: median {np.median(v):.1f} mm  p95 {np.percentile(v, 95):.1f} mm  max {v.max():.1f} mm")
     # the same targets with the torso locked and no yaw freedom (closer to the paper's formulation)
-    locked = AlignmentOptions(lock_torso=True, yaw_fallbacks=())
+    locked = AlignmentOptions(lock_lift=True, yaw_fallbacks=())
     ok_locked = 0
     for q, zp in targets:
         try:
@@ -69,8 +72,11 @@ def main(n: int = 100) -> None:
             ok_locked += 1
         except MotionError:
             pass
-    print(f"  success with the torso locked and no yaw freedom: {ok_locked}/{n} = {100 * ok_locked / n:.0f} %")
+    print(f"  success with the lift joint locked and no yaw freedom: {ok_locked}/{n} = {100 * ok_locked / n:.0f} %")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 100)
+    args = sys.argv[1:]
+    robot = args[args.index("--robot") + 1] if "--robot" in args else "tiago"
+    rest = [a for a in args if not a.startswith("--") and a != robot]
+    main(int(rest[0]) if rest else 100, robot)
