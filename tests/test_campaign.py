@@ -1,0 +1,35 @@
+"""A CI-sized fault campaign: the first 30 episodes of the seed-0 campaign (the same episodes the
+300-episode run in docs/safety.md starts with), judged by physics.
+
+The full 300-episode campaign measured 5 unsafe outcomes (docs/safety.md: falls after a slip or a
+spike during the release, a box tipping in the plane of the pads, a 34 N re-close, a release
+1.2 cm up); this test keeps the prefix at zero, so a regression in the safety checks shows here."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from sim_harness.backends import LocalBackend
+from sim_harness.campaign import FAULTS, run_campaign
+
+pytestmark = pytest.mark.slow
+
+
+def test_a_ci_sized_fault_campaign_has_no_unsafe_outcome_and_codes_every_failure(tmp_path):
+    res = run_campaign(30, 0, LocalBackend(2), tmp_path, progress=False)
+    assert res["episodes"] == 30 and res["crashes"] == 0 and res["uncoded_failures"] == 0
+    assert res["unsafe"] == 0, res["unsafe_episodes"]
+    with open(tmp_path / "episodes.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 30 and {r["fault"] for r in rows} <= set(FAULTS)
+    assert len({r["fault"] for r in rows}) >= 10  # the prefix exercises most fault classes
+    for r in rows:
+        if r["success"] == "True":
+            assert r["tree_status"] == "SUCCESS", r
+        elif r["tree_status"] == "INVALID":  # stopped by its parent
+            assert r["failure_code"] == "preempted", r
+        else:
+            assert r["tree_status"] == "FAILURE" and r["failure_code"], r
+    assert "unsafe" in (tmp_path / "report.md").read_text()
