@@ -90,3 +90,15 @@ def test_the_ros_page_lists_the_parameters_the_nodes_declare():
     page = (Path(__file__).resolve().parents[1] / "docs" / "ros.md").read_text()
     for node in ("skill", "sim"):
         assert markdown(node).strip() in page, f"docs/ros.md is out of date for the {node} node: python -m apps.ros_parameters"
+
+
+def test_the_readme_names_every_parameter_output_and_failure_code():
+    from pathlib import Path
+
+    from place_skill.config import BLACKBOARD_PARAMETERS
+    from place_skill.errors import FailureCode
+    from place_skill.ports import OUTPUTS
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    for name in (*BLACKBOARD_PARAMETERS, *OUTPUTS, *(c.value for c in FailureCode)):
+        assert f"`{name}`" in readme, f"README.md does not name `{name}`"
