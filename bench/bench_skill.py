@@ -26,21 +26,28 @@ from trees import create_place_by_touch  # noqa: E402
 
 
 class CheapRobot(FakeRobot):
-    """Pre-computed tactile frame, so a tick measures the tree, not image synthesis."""
+    """Pre-computed tactile frames (two, alternating: identical frames would be a frozen stream),
+    so a tick measures the tree, not image synthesis."""
 
     def __init__(self):
-        super().__init__(contact_torso=None)
-        self._img = super().tactile()
+        super().__init__(contact_height=None)
+        self._imgs, self._k = (super().tactile(), super().tactile()), 0
 
     def tactile(self):
-        return self._img
+        self._k ^= 1
+        return self._imgs[self._k]
 
 
 def tick_overhead() -> None:
     robot = CheapRobot()
-    root = create_place_by_touch(estimator="pca", lower_timeout=1e6)
+    root = create_place_by_touch(estimator="pca", lower_timeout=600.0)
     py_trees.trees.setup(root, robot=robot, executor=InlineExecutor())
     assert tick_into_descent(root, robot)  # through estimate + align into the descent
+    for _ in range(1000):  # until the descent phase itself runs
+        if root.tip() is not None and root.tip().name == "LowerUntilContact":
+            break
+        root.tick_once()
+        robot.advance(0.01)
     assert root.status.name == "RUNNING" and root.tip().name == "LowerUntilContact", root.tip().name
     ts = []
     for _ in range(2000):
@@ -53,8 +60,10 @@ def tick_overhead() -> None:
 
 
 def real_time_factor() -> None:
+    from place_skill.robot_profile import load_robot_profile
+
     lib = load_objects()
-    poses = evaluation_arm_poses()
+    poses = evaluation_arm_poses(load_robot_profile("tiago"))
     runs = (("cylinder", "tactile", 30), ("cylinder", "tactile", 30), ("cuboid", "tactile", -40), ("pringles", "pca", 60))
     for i, (name, est, theta) in enumerate(runs):
         py_trees.blackboard.Blackboard.clear()

@@ -18,7 +18,7 @@ from sim_harness.world import SimWorld
 def main() -> None:
     lib = load_objects()
     w = SimWorld(seed=0)
-    pose = evaluation_arm_poses()[0]
+    pose = evaluation_arm_poses(w.profile)[0]
     for name in ("cylinder", "cuboid", "pringles"):
         perform_handover(w, HandOver(lib[name], pose, InHandPose(np.radians(30))))
         ts = []
