@@ -27,7 +27,7 @@ from motion.rotation import Z
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.errors import FailureCode, from_exception
 from place_skill.ports import Correction
-from place_skill.robot import MotionState, gripper_pose
+from place_skill.robot import gripper_pose
 
 
 class AlignObject(PhaseBehaviour):
@@ -110,13 +110,8 @@ class AlignObject(PhaseBehaviour):
             self._executing = True
         if (failed := self._watch()) is not None:
             return failed
-        state, why = self.robot.motion_state()
-        if state is MotionState.RUNNING:
-            self.feedback_message = "turning the object upright"
-            return Status.RUNNING
-        self._moving = False
-        if state is not MotionState.DONE:
-            return self.fail(FailureCode.MOTION_FAILED, f"alignment trajectory {state.value}: {why}")
+        if (waiting := self.await_motion("turning the object upright", "alignment trajectory")) is not None:
+            return waiting
         if self._done_at is None:
             self._done_at = self.robot.now()
         if self.robot.now() - self._done_at < self.config.settle_time or not self._after:

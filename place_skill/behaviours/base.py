@@ -21,7 +21,7 @@ from place_skill.config import DEFAULT_NAMESPACE, PlaceConfig
 from place_skill.errors import Failure, FailureCode, from_exception
 from place_skill.executor import thread_executor
 from place_skill.ports import PORTS, PlaceResult
-from place_skill.robot import Robot, carried_load
+from place_skill.robot import MotionState, Robot, carried_load
 from place_skill.sensing import Refusal, StreamGuard
 
 
@@ -145,6 +145,18 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
     def execute(self, trajectory) -> None:
         self.robot.execute(trajectory)
         self._moving = True
+
+    def await_motion(self, running: str, what: str) -> Status | None:
+        """While the last trajectory runs: RUNNING (with ``running`` as feedback). When it ended:
+        None if it reached its end, else a MOTION_FAILED failure naming ``what``."""
+        state, why = self.robot.motion_state()
+        if state is MotionState.RUNNING:
+            self.feedback_message = running
+            return Status.RUNNING
+        self._moving = False
+        if state is not MotionState.DONE:
+            return self.fail(FailureCode.MOTION_FAILED, f"{what} {state.value}: {why}")
+        return None
 
     def load(self, wrench: np.ndarray | None, q: np.ndarray | None) -> float | None:
         """The wrist's carried load (N, see ``place_skill.robot.carried_load``), None without F/T."""

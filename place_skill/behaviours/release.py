@@ -167,13 +167,8 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
                 return self.fail(*self._error)
             self._stage = "retracting"
         if self._moving:
-            state, why = self.robot.motion_state()
-            if state is MotionState.RUNNING:
-                self.feedback_message = "retracting"
-                return Status.RUNNING
-            self._moving = False
-            if state is not MotionState.DONE:
-                return self.fail(FailureCode.MOTION_FAILED, f"retreat {state.value}: {why}")
+            if (waiting := self.await_motion("retracting", "retreat")) is not None:
+                return waiting
         self.result().success = True
         self.feedback_message = "released and retracted"
         return Status.SUCCESS
