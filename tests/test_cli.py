@@ -39,6 +39,10 @@ CASES = [
     (("ros", "skill", "-p", "x:=1"), "argument ros_args"),
     (("ros", "place", "--timeout", "-1"), "argument --timeout"),
     (("frobnicate",), "invalid choice"),
+    (("demo", "--theta", "nan"), "argument --theta"),
+    (("demo", "--arm-pose", "99"), "argument --arm-pose"),
+    (("evaluate", "--out", __file__), "argument --out"),  # an existing file where a folder goes
+    (("collect", "--workers", "0"), "argument --workers"),
 ]
 
 
