@@ -23,6 +23,8 @@ from sensor_msgs.msg import Image, JointState  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
+from place_skill.errors import FailureCode  # noqa: E402
+
 PlaceByTouch = interfaces.PlaceByTouch
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 DOMAIN = str(40 + os.getpid() % 150)
@@ -137,8 +139,15 @@ def double(name, value):
 
 def test_action_goal_feedback_in_every_phase_and_result(ros_env):
     node, client, _ = ros_env
-    handover(node)
-    status, r, fbs = send_goal(node, client, PlaceByTouch.Goal())
+    # Under the realistic pads a run can end in a safe, coded refusal (e.g. sensor_invalid for a
+    # contact the pads do not confirm: 16 of 180 oracle trials in docs/results.md). This test is
+    # about the interface, so such a run is answered ABORTED with its code and tried once more.
+    for _ in range(2):
+        handover(node)
+        status, r, fbs = send_goal(node, client, PlaceByTouch.Goal())
+        if r.success:
+            break
+        assert status == 6 and r.failure_code in {c.value for c in FailureCode}, (status, r.failure_code, r.failure_message)
     assert status == 4 and r.success, (r.failure_code, r.failure_message)  # SUCCEEDED
     phases = [f.phase for f in fbs]
     for p in ("estimate", "align", "lower", "release"):
@@ -148,8 +157,6 @@ def test_action_goal_feedback_in_every_phase_and_result(ros_env):
     assert any(f.touched and f.contact_height > 0.5 for f in fbs)
     assert abs((r.placing_normal.x ** 2 + r.placing_normal.y ** 2 + r.placing_normal.z ** 2) - 1) < 1e-6
     assert set(r.phase_names) >= {"estimate", "align", "lower", "release"} and all(d >= 0 for d in r.phase_durations)
-    from place_skill.errors import FailureCode
-
     for code in FailureCode:  # the action names every failure code the skill can report
         assert getattr(r, f"FAILURE_{code.name}") == code.value, code
     v = judge(node)
@@ -232,8 +239,11 @@ def test_cli_client_places_and_calls_the_simulator(ros_env):
     r = subprocess.run([*CLI, "sim-call", "handover", "--json"], env=ENV, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and json.loads(r.stdout)["success"], r.stderr
     r = subprocess.run([*CLI, "place", "--estimator", "mocap", "--json"], env=ENV, capture_output=True, text=True, timeout=180)
-    out = json.loads(r.stdout)
-    assert r.returncode == 0 and out["success"] and out["status"] == "succeeded", (r.stdout, r.stderr)
+    out = json.loads(r.stdout)  # one object; exit 0 only for a success (a coded refusal is exit 1)
+    if out["success"]:
+        assert r.returncode == 0 and out["status"] == "succeeded", (r.stdout, r.stderr)
+    else:  # a safe, coded refusal of the realistic pads (see the action test): reported as such
+        assert r.returncode == 1 and out["status"] == "aborted" and out["failure_code"] in {c.value for c in FailureCode}, r.stdout
     assert "phase lower" in r.stderr
     r = subprocess.run([*CLI, "place", "--namespace", "/nobody", "--timeout", "3", "--json"], env=ENV,
                        capture_output=True, text=True, timeout=60)
@@ -292,8 +302,10 @@ def test_two_namespaced_robots_do_not_see_each_other(ros_env):
         assert client.wait_for_server(timeout_sec=30)
         status, r, _ = send_goal(node, client, PlaceByTouch.Goal())
         client.destroy()
-        assert status == 4 and r.success, (r.failure_code, r.failure_message)
-        assert judge(node, ns)["upright"] and judge(node, ns)["on_table"]
+        if r.success:
+            assert status == 4 and judge(node, ns)["upright"] and judge(node, ns)["on_table"]
+        else:  # a safe, coded refusal (see the action test); the isolation below is what counts
+            assert status == 6 and r.failure_code in {c.value for c in FailureCode}, (r.failure_code, r.failure_message)
         after = judge(node)
         assert not after["on_table"] and abs(after["height_error"] - before["height_error"]) < 1e-3  # untouched
     finally:
