@@ -223,19 +223,11 @@ def _stamp(t: float):
 
 
 def main(args=None) -> int:
-    import sys
-
-    from apps.ros_spin import init_without_signals, spin_until_signal
+    from apps.ros_spin import spin_until_signal, start_node
 
     py_trees.logging.level = py_trees.logging.Level.WARN
-    init_without_signals(args)
-    try:
-        node = SimRobotNode()
-    except Exception as exc:
-        import rclpy
-
-        print(f"error: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
+    node = start_node(SimRobotNode, args)
+    if node is None:
         return 2
     world = node.world
     try:

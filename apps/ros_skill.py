@@ -23,7 +23,6 @@ import json
 import threading
 
 import py_trees
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from py_trees.common import Access, Status
 from rcl_interfaces.msg import SetParametersResult
@@ -279,15 +278,9 @@ class PlaceSkillNode(Node):
 
 
 def main(args=None) -> int:
-    from apps.ros_spin import init_without_signals, spin_until_signal
+    from apps.ros_spin import spin_until_signal, start_node
 
-    init_without_signals(args)
-    try:
-        node = PlaceSkillNode()
-    except Exception as exc:
-        import sys
-
-        print(f"error: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
+    node = start_node(PlaceSkillNode, args)
+    if node is None:
         return 2
     return spin_until_signal(node, on_stop=node.stop_motion, threads=1)

@@ -22,9 +22,20 @@ from rclpy.signals import SignalHandlerOptions
 WAKE_PERIOD = 0.1  # s (steady clock): the longest a signal waits to be handled
 
 
-
 def init_without_signals(args=None) -> None:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+
+def start_node(factory: Callable[[], object], args=None):
+    """``rclpy.init`` without rclpy's signal handlers, then ``factory()``; a node that cannot be
+    built (a bad parameter) prints one ``error:`` line, shuts rclpy down and gives None."""
+    init_without_signals(args)
+    try:
+        return factory()
+    except Exception as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return None
 
 
 def spin_until_signal(node, on_stop: Callable[[], None] | None = None, threads: int = 1) -> int:
