@@ -58,7 +58,7 @@ def main(runs: int, load: bool) -> None:
         assert client.wait_for_server(timeout_sec=90)
         if burner is not None:
             burner.start()
-        codes, started, upright, moved, walls, aligns = collections.Counter(), 0, 0, [], [], []
+        codes, started, upright, walls, aligns = collections.Counter(), 0, 0, [], []
         for k in range(runs):
             assert call(node, "/place_by_touch_sim/handover").success
             t_goal = time.perf_counter()
@@ -76,7 +76,6 @@ def main(runs: int, load: bool) -> None:
             started += not early
             v = json.loads(call(node, "/place_by_touch_sim/judge").message)
             upright += bool(r.success and v.get("upright") and v.get("on_table"))
-            moved.append(full.get("phase_times", {}))
             print(f"run {k}: {r.failure_code or 'success'} {r.failure_message[:90]}", file=sys.stderr, flush=True)
         print(f"{runs} runs{' with a CPU burner' if load else ''}: {started} started without a sensor failure, "
               f"{upright} placed upright (judged); outcomes {dict(codes)}")

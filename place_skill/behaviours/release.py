@@ -104,24 +104,12 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         if isinstance(got, Status):
             return got
         q, tactile, f = got
-        if self._stage == "unloading":
-            state, _ = self.robot.motion_state()
-            if self._unloaded(tactile, f) or state is not MotionState.RUNNING:
-                self.robot.stop()
-                self._moving = False
-                self._stage = "checking"
-            else:
-                self.feedback_message = "unloading the table contact"
-                return Status.RUNNING
-        if self._stage == "reseating":
-            state, _ = self.robot.motion_state()
-            if self._not_supported(f) is None or f < -RESEAT_PRESS or state is not MotionState.RUNNING:
-                self.robot.stop()
-                self._moving = False
-                self._stage = "checking"
-            else:
-                self.feedback_message = "re-seating the object on the table"
-                return Status.RUNNING
+        if self._stage == "unloading" and not self._stop_when(self._unloaded(tactile, f)):
+            self.feedback_message = "unloading the table contact"
+            return Status.RUNNING
+        if self._stage == "reseating" and not self._stop_when(self._not_supported(f) is None or f < -RESEAT_PRESS):
+            self.feedback_message = "re-seating the object on the table"
+            return Status.RUNNING
         if self._stage == "checking":
             if (why := self._not_supported(f)) is not None:
                 if self.weight is not None and not self._reseated:
@@ -149,9 +137,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
                 self.feedback_message = "checking that the object stays"
                 return Status.RUNNING
             if self.config.retouch:
-                self.robot.close_gripper()
-                self._stage, self._retouch_at, self._touching_since, self._openings = "retouch", self.robot.now(), None, []
-                self._regrip = []
+                self._begin_retouch()
             else:
                 self._stage = "leaving"
         if self._stage == "retouch":
@@ -182,6 +168,16 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
             self._error = (from_exception(exc), f"no upward motion from here: {exc}")
             return False
 
+    def _stop_when(self, done: bool) -> bool:
+        """During a slow move of the unloading or re-seating: once ``done`` (or the move ended),
+        stop and go on to the support check; True then."""
+        if not done and self.robot.motion_state()[0] is MotionState.RUNNING:
+            return False
+        self.robot.stop()
+        self._moving = False
+        self._stage = "checking"
+        return True
+
     def _reseat(self, q) -> Status:
         """Start going down again by at most ``unload_travel`` at the unloading speed."""
         try:
@@ -195,8 +191,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
     def _unloaded(self, tactile, f) -> bool:
         if f is not None and self.weight is not None:
             return f >= -PRESS_MARGIN
-        change = np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1) - np.asarray(self.contact.reference)
-        return bool(np.all(change < 0.5 * float(self.param("contact_threshold"))))
+        return bool(np.all(self._pad_change(tactile) < 0.5 * float(self.param("contact_threshold"))))
 
     def _not_staying(self, f) -> str | None:
         """While and after opening: is the object still resting on the table?"""

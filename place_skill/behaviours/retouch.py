@@ -21,6 +21,13 @@ TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that co
 
 
 class Retouch:
+    def _begin_retouch(self) -> None:
+        """Close the fingers again and start watching where they stop."""
+        self.robot.close_gripper()
+        self._stage, self._retouch_at, self._touching_since = "retouch", self.robot.now(), None
+        self._openings: list[tuple[float, float | None]] = []  # (time, opening) while closing
+        self._regrip: list[Observation] = []  # frames of the re-gripped object for the re-estimate
+
     def _retouch(self, tactile) -> Status:
         """Close the fingers on the object again once it had time to tip: they must stop where they
         held it before opening (within RETOUCH_TOLERANCE), else it moved or fell: fail, holding
@@ -86,7 +93,10 @@ class Retouch:
             return None
         return est
 
+    def _pad_change(self, tactile) -> np.ndarray:
+        """Each pad's mean reading above its free-air reference at the contact (2,)."""
+        return np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1) - np.asarray(self.contact.reference)
+
     def _touching(self, tactile) -> bool:
         """Both pads loaded beyond their free-air reference (no opening reported)."""
-        change = np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1) - np.asarray(self.contact.reference)
-        return bool(np.all(change > TOUCH_CHANGE))
+        return bool(np.all(self._pad_change(tactile) > TOUCH_CHANGE))
