@@ -61,6 +61,12 @@ class RosTopics:
         return cls(**{**base.__dict__, **kept})
 
 
+def _positions(msg: JointState, names: list[str]) -> np.ndarray | None:
+    """The positions of ``names`` in a joint state (in that order), None if one is missing."""
+    m = dict(zip(msg.name, msg.position, strict=False))
+    return np.array([m[n] for n in names], dtype=float) if all(n in m for n in names) else None
+
+
 class RosRobot:
     def __init__(self, node: Node, profile: RobotProfile, topics: RosTopics | None = None, max_age: float = 0.1,
                  layout: PadLayout | None = None):
@@ -124,10 +130,8 @@ class RosRobot:
                 return
         with self._lock:
             self._latest[key] = (t, msg)
-            if key == "joints":
-                m = dict(zip(msg.name, msg.position, strict=False))
-                if all(n in m for n in self._arm_names):
-                    self._last_q = np.array([m[n] for n in self._arm_names], dtype=float)
+            if key == "joints" and (q := _positions(msg, self._arm_names)) is not None:
+                self._last_q = q
 
     def _fresh(self, key: str):
         with self._lock:
@@ -146,15 +150,9 @@ class RosRobot:
     def now(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9
 
-    def _joint_map(self) -> dict[str, float] | None:
-        msg = self._fresh("joints")
-        return None if msg is None else dict(zip(msg.name, msg.position, strict=False))
-
     def joint_positions(self) -> np.ndarray | None:
-        m = self._joint_map()
-        if m is None or any(n not in m for n in self._arm_names):
-            return None
-        return np.array([m[n] for n in self._arm_names], dtype=float)
+        msg = self._fresh("joints")
+        return None if msg is None else _positions(msg, self._arm_names)
 
     def tactile(self) -> np.ndarray | None:
         left, right = self._fresh("left"), self._fresh("right")
@@ -237,13 +235,12 @@ class RosRobot:
     def gripper_is_open(self) -> bool:
         if self._open_since is None:
             return False
-        m = self._joint_map() or {}
-        q = [m.get(n) for n in self._finger_names]
-        opened = all(v is not None and v > self.profile.gripper.open - GRIPPER_TOLERANCE for v in q)
+        msg = self._fresh("joints")
+        q = None if msg is None else _positions(msg, self._finger_names)
+        opened = q is not None and bool(np.all(q > self.profile.gripper.open - GRIPPER_TOLERANCE))
         return opened or self.now() - self._open_since > GRIPPER_OPEN_TIME + END_GRACE
 
     def gripper_opening(self) -> float | None:
-        m = self._joint_map()
-        if m is None or any(n not in m for n in self._finger_names):
-            return None
-        return float(sum(m[n] for n in self._finger_names))
+        msg = self._fresh("joints")
+        q = None if msg is None else _positions(msg, self._finger_names)
+        return None if q is None else float(q.sum())
