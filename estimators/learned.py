@@ -15,11 +15,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from estimators.base import Estimator
 from estimators.model_io import default_model_path, load_model
-from estimators.network import gram_schmidt
 from estimators.plausibility import PatternBounds
 from estimators.types import Estimate, Observation, Status, has_contact, invalid, validate
 
@@ -54,12 +52,11 @@ class NetworkEstimator(Estimator):
             pads = np.asarray(obs.tactile, dtype=np.float32)
             if not has_contact(pads, self.contact_threshold):
                 return Estimate(Status.NO_CONTACT, reason=f"no taxel above {self.contact_threshold}", estimator=self.name)
-        with torch.inference_mode():
-            t = torch.as_tensor(pads)[None] if self.needs_tactile else None
-            w = None if obs.wrench is None else torch.as_tensor(np.asarray(obs.wrench, dtype=np.float32))[None]
-            feats = self.net.features(t, w)
-            R = gram_schmidt(self.net.mlp[-1](feats))[0].double().numpy()
-            dist = float(self.net.mahalanobis(feats)[0])
+        t = pads[None] if self.needs_tactile else None
+        w = None if obs.wrench is None else np.asarray(obs.wrench, dtype=np.float32)[None]
+        feats = self.net.features(t, w)
+        R = self.net.rotation(feats)[0].astype(float)
+        dist = float(self.net.mahalanobis(feats)[0])
         if self.needs_tactile:
             on = pads.reshape(2, -1) > self.contact_threshold
             dead = [p for p, n in zip(("left", "right"), on.sum(axis=1), strict=True) if n == 0]

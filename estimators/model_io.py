@@ -1,24 +1,30 @@
-"""Model files: ``torch.save({"format": 2, "meta": {...}, "state_dict": {...}})``, loaded with
-``weights_only=True``. ``meta`` records variant, architecture, the sensor profile the model was
-trained for (its fingerprint: name, layout, value range), the plausibility threshold, dataset and
-metrics. Metadata is validated with limits *before* anything is allocated, weights must be finite.
-Saving writes a temporary file and renames it, so a failed run never leaves half a model.
+"""Model files: a numpy ``.npz`` archive (read with ``allow_pickle=False``: no code can hide in it)
+holding ``format``, ``meta`` (JSON) and the weights as ``w.<name>`` arrays (PlacingNet's state_dict
+names). ``meta`` records variant, architecture, the sensor profile the model was trained for (its
+fingerprint: name, layout, value range), the plausibility threshold, dataset and metrics. Metadata
+is validated with limits *before* anything is allocated; weights must have the recorded
+architecture's shapes and be finite. Saving writes a temporary file and renames it, so a failed
+run never leaves half a model. Loading needs numpy only (:mod:`estimators.inference`); training
+(torch) writes the files.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from importlib import resources
 from pathlib import Path
 
-import torch
+import numpy as np
 
-from estimators.network import VARIANTS, PlacingNet
+from estimators.inference import VARIANTS, NumpyPlacingNet, expected_shapes
 from estimators.plausibility import PatternBounds
 from estimators.sensor_profile import PadLayout, SensorProfileError, parse_layout
 
-MODEL_FORMAT = 2
+MODEL_FORMAT = 3  # format 2 (older versions) was a torch.save archive
+MODEL_SUFFIX = ".npz"
+WEIGHT_PREFIX = "w."
 MAX_HIDDEN = 1024
 STRIDES = (1, 2, 3)
 MAX_FILE_BYTES = 200_000_000
@@ -30,11 +36,12 @@ class ModelFileError(ValueError):
 
 def default_model_path(variant: str) -> Path:
     """The model shipped in the package for ``variant``."""
-    return Path(str(resources.files("estimators") / "models" / f"{variant}.pt"))
+    return Path(str(resources.files("estimators") / "models" / f"{variant}{MODEL_SUFFIX}"))
 
 
-def save_model(net: PlacingNet, path: str | Path, meta: dict, layout: PadLayout, sensor: dict) -> Path:
-    """Write atomically (temporary file + rename). ``sensor``: the profile's fingerprint."""
+def save_model(net, path: str | Path, meta: dict, layout: PadLayout, sensor: dict) -> Path:
+    """Write ``net`` (a trained :class:`estimators.network.PlacingNet`) atomically (temporary file
+    + rename). ``meta``: JSON-serialisable; ``sensor``: the profile's fingerprint."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     full = {
@@ -43,7 +50,9 @@ def save_model(net: PlacingNet, path: str | Path, meta: dict, layout: PadLayout,
     }
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        torch.save({"format": MODEL_FORMAT, "meta": full, "state_dict": net.state_dict()}, tmp)
+        arrays = {f"{WEIGHT_PREFIX}{k}": v.detach().cpu().numpy() for k, v in net.state_dict().items()}
+        with open(tmp, "wb") as f:
+            np.savez(f, format=np.array(MODEL_FORMAT), meta=np.array(json.dumps(full)), **arrays)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
@@ -86,7 +95,7 @@ def _check_meta(meta, path: Path, variant: str | None) -> tuple[str, int, int, P
     return v, stride, hidden, layout
 
 
-def load_model(path: str | Path, variant: str | None = None) -> tuple[PlacingNet, dict]:
+def load_model(path: str | Path, variant: str | None = None) -> tuple[NumpyPlacingNet, dict]:
     """Load a model file; with ``variant`` given, refuse a model of another variant."""
     path = Path(path)
     if not path.is_file():
@@ -94,25 +103,28 @@ def load_model(path: str | Path, variant: str | None = None) -> tuple[PlacingNet
     if path.stat().st_size > MAX_FILE_BYTES:
         raise ModelFileError(f"{path}: larger than {MAX_FILE_BYTES} bytes: not a place-by-touch model")
     try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
+        with np.load(path, allow_pickle=False) as blob:
+            if any(n.endswith("data.pkl") for n in blob.files):
+                raise ModelFileError(f"{path}: a torch-saved model of an older version (format 2): retrain it "
+                                     "(make models) to get a format-3 .npz file")
+            fmt = int(blob["format"]) if "format" in blob.files else None
+            if fmt != MODEL_FORMAT or "meta" not in blob.files:
+                raise ModelFileError(f"{path}: not a place-by-touch model file (format {MODEL_FORMAT} expected)")
+            meta = json.loads(str(blob["meta"]))
+            v, stride, hidden, layout = _check_meta(meta, path, variant)
+            weights = {k[len(WEIGHT_PREFIX):]: blob[k] for k in blob.files if k.startswith(WEIGHT_PREFIX)}
+    except ModelFileError:
+        raise
     except Exception as exc:
         raise ModelFileError(f"{path}: not a readable model file ({type(exc).__name__})") from None
-    if not isinstance(blob, dict) or blob.get("format") != MODEL_FORMAT or "meta" not in blob or "state_dict" not in blob:
-        raise ModelFileError(f"{path}: not a place-by-touch model file (format {MODEL_FORMAT} expected)")
-    meta = blob["meta"]
-    v, stride, hidden, layout = _check_meta(meta, path, variant)
-    state = blob["state_dict"]
-    if not isinstance(state, dict) or not all(isinstance(t, torch.Tensor) for t in state.values()):
-        raise ModelFileError(f"{path}: weights are not a mapping of tensors")
-    bad = [k for k, t in state.items() if t.is_floating_point() and not bool(torch.isfinite(t).all())]
+    want = expected_shapes(v, stride, hidden, (layout.rows, layout.columns))
+    if set(weights) != set(want) or any(weights[k].shape != want[k] for k in want):
+        odd = sorted(k for k in set(want) | set(weights) if k not in weights or k not in want or weights[k].shape != want[k])
+        raise ModelFileError(f"{path}: weights do not fit the recorded architecture ({', '.join(odd[:3])})")
+    bad = [k for k, a in weights.items() if not np.issubdtype(a.dtype, np.floating) or not np.isfinite(a).all()]
     if bad:
-        raise ModelFileError(f"{path}: weights contain NaN or infinite values ({', '.join(bad[:3])})")
-    net = PlacingNet(v, stride=stride, hidden=hidden, pads=(layout.rows, layout.columns))
-    try:
-        net.load_state_dict(state)
-    except RuntimeError as exc:
-        raise ModelFileError(f"{path}: weights do not fit the recorded architecture: {str(exc)[:200]}") from None
-    net.eval()
+        raise ModelFileError(f"{path}: weights are not finite floating-point numbers ({', '.join(bad[:3])})")
+    net = NumpyPlacingNet(v, stride, hidden, (layout.rows, layout.columns), weights)
     meta = dict(meta)
     meta["_layout"] = layout
     return net, meta

@@ -16,7 +16,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-VARIANTS = ("tactile", "tactile_ft", "ft")
+from estimators.inference import VARIANTS  # the variants' one owner is torch-free
 
 
 def gram_schmidt(x6: torch.Tensor) -> torch.Tensor:

@@ -7,7 +7,7 @@ Sections (every error names the file and the field):
                   ``gripper: {model, attach_link, xyz, rpy}`` (our gripper; omit if the URDF has it)
 ``sensor``        the sensor profile of the pads (``estimators/sensors``)
 ``models``        optional: the learned estimators' models for this robot, a folder of
-                  ``tactile.pt``, ``tactile_ft.pt``, ``ft.pt`` (a name: ``estimators/models/<name>``;
+                  ``tactile.npz``, ``tactile_ft.npz``, ``ft.npz`` (a name: ``estimators/models/<name>``;
                   else a path relative to the profile); default: the package's (trained on TIAGo)
 ``planning``      ``joints`` (chain order), ``acceleration`` per joint, optional ``velocity`` overrides,
                   ``velocity_scale``, optional ``lift_joint`` (descent axis), ``tcp_frame``, ``wrist_frame``,
@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+from estimators.model_io import MODEL_SUFFIX
 from estimators.sensor_profile import SensorProfile, load_sensor_profile
 from estimators.yaml_input import YamlInputError, load_yaml_mapping, short
 from motion.description import assemble_urdf, robots_dir
@@ -114,7 +115,8 @@ class RobotProfile:
         """``PlaceConfig.estimator_kwargs`` that load this robot's models (empty: the defaults)."""
         if self.models is None:
             return {}
-        return {v: {"model": str(self.models / f"{v}.pt")} for v in LEARNED if (self.models / f"{v}.pt").is_file()}
+        return {v: {"model": str(self.models / f"{v}{MODEL_SUFFIX}")} for v in LEARNED
+                if (self.models / f"{v}{MODEL_SUFFIX}").is_file()}
 
     @property
     def sensor(self) -> SensorProfile:

@@ -39,11 +39,11 @@ def plot_losses(res, path: Path) -> None:
 
 def train_variants(data_path: Path, variants: list[str], epochs: int, seed: int, out: Path, augment: bool = False,
                    progress: bool = True, plots: Path | None = None, on_line: Callable[[str], None] | None = None) -> dict:
-    """Train each variant on one dataset; write <variant>.pt and <variant>_metrics.json to ``out``
+    """Train each variant on one dataset; write <variant>.npz and <variant>_metrics.json to ``out``
     and <variant>_loss.png to ``plots`` (default: ``out``). Returns the metrics per variant."""
     from tqdm import tqdm
 
-    from estimators.model_io import save_model
+    from estimators.model_io import MODEL_SUFFIX, save_model
     from estimators.sensor_profile import parse_layout
     from estimators.train import TrainConfig, result_meta, train
     from sim_harness.dataset import DatasetError, load_dataset
@@ -73,7 +73,7 @@ def train_variants(data_path: Path, variants: list[str], epochs: int, seed: int,
     fingerprint = {k: sensor[k] for k in ("name", "layout", "raw_max", "inverted") if k in sensor}
     for v, res in trained.items():
         meta = result_meta(res, ds.meta, str(data_path))
-        save_model(res.net, out / f"{v}.pt", meta, layout, fingerprint)
+        save_model(res.net, out / f"{v}{MODEL_SUFFIX}", meta, layout, fingerprint)
         (out / f"{v}_metrics.json").write_text(json.dumps(meta["metrics"], indent=2))
         plot_losses(res, plots / f"{v}_loss.png")
         results[v] = meta["metrics"]

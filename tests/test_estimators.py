@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import torch
@@ -169,39 +173,96 @@ def test_shipped_models_load_and_estimate_recorded_samples(recorded):
     assert errs["ft"] > 3 * errs["tactile"]  # the paper's finding: F/T alone does not determine the axis
 
 
+def _rewrite_meta(path, change) -> None:
+    """Change a saved model file's metadata in place (as a hand-edited or older file would)."""
+    with np.load(path, allow_pickle=False) as blob:
+        arrays = {k: blob[k] for k in blob.files}
+    meta = json.loads(str(arrays["meta"]))
+    change(meta)
+    arrays["meta"] = np.array(json.dumps(meta))
+    with open(path, "wb") as f:
+        np.savez(f, **arrays)
+
+
 def test_bad_model_files_are_refused_with_the_file_named(tmp_path):
-    corrupt = tmp_path / "corrupt.pt"
-    corrupt.write_bytes(b"definitely not a torch file")
-    with pytest.raises(ModelFileError, match="corrupt.pt: not a readable model file"):
+    corrupt = tmp_path / "corrupt.npz"
+    corrupt.write_bytes(b"definitely not a model file")
+    with pytest.raises(ModelFileError, match="corrupt.npz: not a readable model file"):
         load_model(corrupt)
     with pytest.raises(ModelFileError, match="variant 'ft', but estimator 'tactile'"):
         load_model(default_model_path("ft"), "tactile")
     with pytest.raises(ModelFileError, match="not found"):
-        load_model(tmp_path / "none.pt")
+        load_model(tmp_path / "none.npz")
+    old_format = tmp_path / "torch_saved.pt"
+    torch.save({"format": 2, "meta": {}, "state_dict": {}}, old_format)
+    with pytest.raises(ModelFileError, match="torch_saved.pt: a torch-saved model of an older version"):
+        load_model(old_format)
     myrmex = load_sensor_profile("myrmex_16x16")
-    other = tmp_path / "other_size.pt"
+    other = tmp_path / "other_size.npz"
     save_model(PlacingNet("tactile"), other, {}, myrmex.layout, myrmex.fingerprint())
-    blob = torch.load(other, weights_only=True)
-    blob["meta"]["input_shape"] = [2, 8, 8]
-    torch.save(blob, other)
+    _rewrite_meta(other, lambda m: m.update(input_shape=[2, 8, 8]))
     with pytest.raises(ModelFileError, match=r"input_shape \[2, 8, 8\] does not match the sensor layout \[2, 16, 16\]"):
         load_model(other)
-    unprofiled = tmp_path / "old.pt"
+    unprofiled = tmp_path / "old.npz"
     save_model(PlacingNet("tactile"), unprofiled, {}, myrmex.layout, myrmex.fingerprint())
-    blob = torch.load(unprofiled, weights_only=True)
-    del blob["meta"]["sensor"]
-    torch.save(blob, unprofiled)
+    _rewrite_meta(unprofiled, lambda m: m.pop("sensor"))
     with pytest.raises(ModelFileError, match="no sensor profile recorded"):
         load_model(unprofiled)
-    wrong = tmp_path / "wrong_arch.pt"
+    wrong = tmp_path / "wrong_arch.npz"
     save_model(PlacingNet("tactile", stride=1), wrong, {}, myrmex.layout, myrmex.fingerprint())
-    blob = torch.load(wrong, weights_only=True)
-    blob["meta"]["stride"] = 2
-    torch.save(blob, wrong)
-    with pytest.raises(ModelFileError, match="do not fit"):
+    _rewrite_meta(wrong, lambda m: m.update(stride=2))
+    with pytest.raises(ModelFileError, match="do not fit the recorded architecture"):
         load_model(wrong)
-    with pytest.raises(ModelFileError, match="other_size.pt"):
+    nan = tmp_path / "nan.npz"
+    net = PlacingNet("tactile")
+    with torch.no_grad():
+        net.mlp[0].weight[0, 0] = float("nan")
+    save_model(net, nan, {}, myrmex.layout, myrmex.fingerprint())
+    with pytest.raises(ModelFileError, match="nan.npz: weights are not finite"):
+        load_model(nan)
+    with pytest.raises(ModelFileError, match="other_size.npz"):
         estimators.create("tactile", model=other)
+
+
+@pytest.mark.parametrize("variant,stride", [("tactile", 2), ("tactile_ft", 1), ("ft", 2), ("tactile", 3)])
+def test_numpy_inference_equals_the_torch_network(tmp_path, variant, stride):
+    """The model file's numpy forward pass (what the skill runs) is the trained torch module's
+    function: same rotations and feature distances on random weights and inputs."""
+    torch.manual_seed(stride)
+    net = PlacingNet(variant, stride=stride)
+    with torch.no_grad():
+        for t in net.parameters():
+            t.normal_(0.0, 0.3)
+        net.ft_mean.normal_()
+        net.ft_std.uniform_(0.5, 2.0)
+        net.feat_mean.normal_()
+        net.feat_precision.copy_(torch.eye(net.hidden) * 0.7)
+    net.eval()
+    myrmex = load_sensor_profile("myrmex_16x16")
+    path = save_model(net, tmp_path / "m.npz", {}, myrmex.layout, myrmex.fingerprint())
+    fast, meta = load_model(path, variant)
+    rng = np.random.default_rng(0)
+    tac = rng.uniform(0.0, 1.0, (32, 2, 16, 16)).astype(np.float32)
+    wr = rng.normal(0.0, 3.0, (32, 6)).astype(np.float32)
+    tac_in, wr_in = (None if variant == "ft" else tac), (None if variant == "tactile" else wr)
+    with torch.no_grad():
+        f_t = net.features(None if tac_in is None else torch.as_tensor(tac), None if wr_in is None else torch.as_tensor(wr))
+        R_t, d_t = net.mlp[-1](f_t), net.mahalanobis(f_t).numpy()
+        R_t = gram_schmidt(R_t).numpy()
+    f_n = fast.features(tac_in, wr_in)
+    scale = float(np.abs(f_t.numpy()).max())  # float32 sums in another order: compare against the features' scale
+    np.testing.assert_allclose(f_n, f_t.numpy(), rtol=1e-4, atol=1e-6 * scale)
+    np.testing.assert_allclose(fast.rotation(f_n), R_t, atol=1e-5)
+    np.testing.assert_allclose(fast.mahalanobis(f_n), d_t, rtol=1e-4)
+    assert meta["stride"] == stride and meta["variant"] == variant
+
+
+def test_estimating_with_a_shipped_model_does_not_import_torch():
+    code = ("import sys, numpy as np; import estimators; from estimators.types import Observation; "
+            "e = estimators.create('tactile'); o = Observation(np.full((2, 16, 16), 0.3), np.eye(3)); "
+            "e.estimate(o); print('torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == "False"
 
 
 def test_tiny_training_run_lowers_the_loss(recorded):

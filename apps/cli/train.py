@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
     t.add_argument("--epochs", type=positive_int, default=40)
     t.add_argument("--seed", type=seed, default=0)
     t.add_argument("--no-augment", action="store_true", help="no sensor-nuisance augmentation (default: on, see docs/design.md)")
-    t.add_argument("--out", type=Path, default=Path("out/models"), help="folder for <variant>.pt")
+    t.add_argument("--out", type=Path, default=Path("out/models"), help="folder for <variant>.npz")
     t.add_argument("--plots", type=Path, default=None, help="folder for the loss curves (default: --out)")
     t.add_argument("--table", type=Path, default=None, help="also write Table I (Markdown) here")
     t.add_argument("--force", action="store_true", help="replace existing model files in --out")
@@ -28,7 +28,8 @@ def add_parser(sub) -> None:
 
 
 def run(a: argparse.Namespace) -> int:
-    from estimators.network import VARIANTS
+    from estimators.inference import VARIANTS
+    from estimators.model_io import MODEL_SUFFIX
     from sim_harness.dataset import DatasetError, load_dataset
 
     variants = list(VARIANTS) if a.variant == "all" else [a.variant]
@@ -39,9 +40,9 @@ def run(a: argparse.Namespace) -> int:
     if len(ds) < MIN_SAMPLES:
         raise UserError(f"argument --data: {len(ds)} samples; training needs at least {MIN_SAMPLES}", "bad_input")
     out = out_dir(a.out)
-    existing = [v for v in variants if (out / f"{v}.pt").exists()]
+    existing = [v for v in variants if (out / f"{v}{MODEL_SUFFIX}").exists()]
     if existing and not a.force:
-        raise UserError(f"argument --out: {out} already holds {', '.join(f'{v}.pt' for v in existing)} (use --force to replace)", "bad_output")
+        raise UserError(f"argument --out: {out} already holds {', '.join(f'{v}{MODEL_SUFFIX}' for v in existing)} (use --force to replace)", "bad_output")
     if a.table is not None:
         out_file(a.table, "--table", suffix=".md")
     if a.plots is not None:

@@ -8,13 +8,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import torch
 
+from estimators.model_io import load_model
 from sim_harness.dataset import Dataset, load_dataset
 
 ds = load_dataset(sys.argv[1])
 models = Path(sys.argv[2]) if len(sys.argv) > 2 else Path("estimators/models")
-test = np.array(torch.load(models / "tactile.pt", weights_only=True)["meta"]["test_indices"])
+test = np.array(load_model(models / "tactile.npz")[1]["test_indices"])
 rng = np.random.default_rng(0)
 pick = np.sort(np.concatenate([rng.choice(test[ds.objects[test] == o], 8, replace=False) for o in ("cylinder", "cuboid")]))
 meta = {k: v for k, v in ds.meta.items() if k != "sensor_draws"}
