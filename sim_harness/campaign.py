@@ -23,9 +23,9 @@ import numpy as np
 
 FAULTS = ("noise_burst", "spike_both", "spike_one", "nan_frames", "frozen_frames", "tactile_dropout", "wrench_dropout",
           "wrench_spike", "wrench_frozen", "slip", "grip_loss", "stuck_joint", "ik_failure", "estimator_exception", "preempt")
-PHASES = ("estimate", "align", "lower", "verify", "release")
+PHASES = ("estimate", "align", "lower", "release")  # the default tree's phases (VerifyAndCorrect is opt-in)
 OBJECTS = ("cylinder", "cuboid", "pringles", "glue_bottle", "tabasco", "mallow_pop")
-FIELDS = ["episode", "object", "fault", "phase", "start", "duration", "tree_status", "success", "failure_code",
+FIELDS = ["episode", "object", "fault", "phase", "start", "duration", "injected", "tree_status", "success", "failure_code",
           "failure_message", "unsafe", "max_table_force", "sim_time", "wall_time", "error"]
 
 
@@ -94,7 +94,7 @@ def run_campaign_episode(task: tuple) -> dict:
         unsafe = list(res.unsafe)
         if res.tree_status == "FAILURE" and not res.failure_code:
             unsafe.append("failure without a code")
-        row.update(tree_status=res.tree_status, success=res.success, failure_code=res.failure_code,
+        row.update(injected=bool(harness.injected and harness.injected[0]), tree_status=res.tree_status, success=res.success, failure_code=res.failure_code,
                    failure_message=res.failure_message, unsafe="; ".join(unsafe), max_table_force=round(res.max_table_force, 2),
                    sim_time=round(res.sim_time, 3))
     except Exception:
@@ -111,11 +111,11 @@ def summarise(rows: list[dict]) -> dict:
     for f in FAULTS:
         rs = [r for r in rows if r["fault"] == f]
         if rs:
-            by_fault[f] = {"episodes": len(rs), "success": sum(bool(r["success"]) for r in rs),
+            by_fault[f] = {"episodes": len(rs), "injected": sum(bool(r["injected"]) for r in rs), "success": sum(bool(r["success"]) for r in rs),
                            "unsafe": sum(bool(r["unsafe"]) for r in rs),
                            "codes": dict(sorted({c: sum(1 for r in rs if r["failure_code"] == c) for c in
                                                  {r["failure_code"] for r in rs if r["failure_code"]}}.items()))}
-    return {"episodes": len(rows), "unsafe": count("unsafe"), "crashes": count("failure_code", "crash"),
+    return {"episodes": len(rows), "injected": count("injected"), "unsafe": count("unsafe"), "crashes": count("failure_code", "crash"),
             "success": count("success"), "uncoded_failures": sum(1 for r in rows if r["tree_status"] == "FAILURE" and not r["failure_code"]),
             "by_fault": by_fault, "unsafe_episodes": [r["episode"] for r in rows if r["unsafe"]]}
 
@@ -123,15 +123,17 @@ def summarise(rows: list[dict]) -> dict:
 def markdown(summary: dict, command: str, wall: float) -> str:
     lines = [
         "# Fault campaign", "",
-        f"{summary['episodes']} episodes, **{summary['unsafe']} unsafe**, {summary['crashes']} crashed, "
+        f"{summary['episodes']} episodes ({summary['injected']} with the fault injected: a fault whose phase did not "
+        "run, or that meant nothing when due, e.g. a slip of an object the hand no longer holds, is not), "
+        f"**{summary['unsafe']} unsafe**, {summary['crashes']} crashed, "
         f"{summary['uncoded_failures']} failures without a code, {summary['success']} placed upright despite the fault.", "",
         f"Regenerate: `{command}` (wall time {wall / 60:.1f} min). Unsafe = released > 1 cm above the table, table force "
         "> 30 N, motion > 5 mm after a failure, or SUCCESS while not resting upright (sim_harness/safety.py).", "",
-        "| fault | episodes | placed upright | unsafe | failure codes |", "|---|---|---|---|---|",
+        "| fault | episodes | injected | placed upright | unsafe | failure codes |", "|---|---|---|---|---|---|",
     ]
     for f, s in summary["by_fault"].items():
         codes = ", ".join(f"{k}: {v}" for k, v in s["codes"].items()) or "-"
-        lines.append(f"| {f} | {s['episodes']} | {s['success']} | {s['unsafe']} | {codes} |")
+        lines.append(f"| {f} | {s['episodes']} | {s['injected']} | {s['success']} | {s['unsafe']} | {codes} |")
     return "\n".join(lines) + "\n"
 
 

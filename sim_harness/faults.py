@@ -43,6 +43,10 @@ class Fault:
     def over(self, harness, t: float) -> bool:
         return self._t_on is not None and t >= self._t_on + self.duration
 
+    def applicable(self, harness) -> bool:
+        """Whether the fault means anything at the moment it is due (else it is skipped, not injected)."""
+        return True
+
     def apply(self, harness) -> None: ...
 
     def clear(self, harness) -> None: ...
@@ -150,6 +154,12 @@ class ObjectSlip(Fault):
     angle: float = 0.3
     duration: float = 0.0
 
+    def applicable(self, harness) -> bool:
+        """Only an object both pads touch can slip in the hand: turning a released object would be
+        a push from outside, not a slip."""
+        w = harness.world
+        return all(p.getContactPoints(w.object, w.robot, linkIndexB=pad, physicsClientId=w.cid) for pad in w.pads)
+
     def apply(self, harness) -> None:
         w = harness.world
         T = w.tcp_pose()
@@ -164,11 +174,14 @@ class GripLoss(Fault):
 
     fraction: float = 0.1
 
+    def applicable(self, harness) -> bool:
+        """Only a closed gripper has a grip to lose."""
+        return harness.world.fingers.grip_force is not None
+
     def apply(self, harness) -> None:
         fingers = harness.world.fingers
-        if fingers.grip_force is not None:
-            self._was = fingers.grip_force
-            fingers.close(self._was * self.fraction)
+        self._was = fingers.grip_force
+        fingers.close(self._was * self.fraction)
 
     def clear(self, harness) -> None:
         fingers = harness.world.fingers

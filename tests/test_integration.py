@@ -93,6 +93,23 @@ def test_object_slip_after_estimation_is_caught_by_physics(lib, arm_poses):
     assert not r.success and r.failure_code and not r.unsafe  # coded, and never a false success
 
 
+def test_a_slip_is_injected_only_into_a_held_object(lib, arm_poses):
+    """The fault campaign's slip turns the object in the hand; while the open hand waits for the
+    released object to stay, there is nothing to slip: the fault is skipped, not a push."""
+    py_trees.blackboard.Blackboard.clear()
+    pose = InHandPose(np.radians(5), 0.004, -0.003)
+    res, h = run_episode(None, lib["cylinder"], arm_poses[0], pose, estimator="mocap", seed=3,
+                         faults=[ObjectSlip(start=1.2, phase="release", angle=0.4)])
+    h.world.close()
+    assert h.injected == [False] and res.success and not res.unsafe, (res.failure_code, res.failure_message)
+    py_trees.blackboard.Blackboard.clear()
+    res, h = run_episode(None, lib["cylinder"], arm_poses[0], pose, estimator="mocap", seed=3,
+                         faults=[ObjectSlip(start=0.1, phase="align", angle=0.4)])
+    h.world.close()
+    assert h.injected == [True] and not res.unsafe, (res.failure_code, res.failure_message)
+    assert res.success or res.failure_code == "object_slipped"  # re-estimated after the alignment, or refused
+
+
 def test_example_task_tree_runs_end_to_end(lib, arm_poses):
     from trees.examples import create_handover_place_task
 
