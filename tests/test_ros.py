@@ -38,6 +38,7 @@ ENV = dict(os.environ, ROS_DOMAIN_ID=DOMAIN, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCA
 # (excessive_force, a safe stop) in some runs. The ROS tests descend at half the speed; the
 # latency itself is measured in bench/bench_ros_latency.py.
 SLOW_DESCENT = "descent_speed:=0.015"
+STILL = 2e-5  # m: the torso counts as still within this of where it came to rest
 
 
 def start(kind: str, *params: str, ns: str = "") -> subprocess.Popen:
@@ -176,22 +177,38 @@ def test_a_bad_goal_is_aborted_with_the_parameter_named_and_nothing_moves(ros_en
 def test_cancel_mid_descent_answers_canceled_and_stops_the_arm(ros_env):
     node, client, _ = ros_env
     handover(node)
-    seen = {"q": [], "cancel_t": None}
-    node_sub = node.create_subscription(JointState, "joint_states", lambda m: seen["q"].append((time.time(), m.position[0])),
-                                        qos_profile_sensor_data)
+    seen = {"q": [], "cancel_t": None, "cancel_sim": None}
+
+    def on_joints(m):
+        seen["q"].append((time.time(), m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.position[0]))
+
+    node_sub = node.create_subscription(JointState, "joint_states", on_joints, qos_profile_sensor_data)
     box = {}
 
     def during(handle, fb):
-        if fb.phase == "lower" and fb.elapsed > 0 and "cancel" not in box:
+        if fb.phase != "lower" or "cancel" in box:
+            return
+        box.setdefault("z0", seen["q"][-1][2])
+        if box["z0"] - seen["q"][-1][2] > 0.003:  # descending for a while
             box["cancel"] = handle.cancel_goal_async()
-            seen["cancel_t"] = time.time()
+            seen["cancel_t"], seen["cancel_sim"] = time.time(), seen["q"][-1][1]
 
     status, r, _ = send_goal(node, client, PlaceByTouch.Goal(), during=during)
     spin_for(node, 1.0)
     node.destroy_subscription(node_sub)
     assert status == 5 and r.failure_code == "preempted", (status, r.failure_code, r.failure_message)  # CANCELED
-    after = [z for t, z in seen["q"] if t > seen["cancel_t"] + 0.3]
+    after = [z for t, _, z in seen["q"] if t > seen["cancel_t"] + 0.3]
     assert after and max(after) - min(after) < 1e-3  # the torso stands still after the cancel
+    # ... and stopped within 50 ms of simulated time of the cancel request (the joint states' stamps,
+    # 10 ms apart: "0 ms" = the first state after the request no longer moved)
+    t_c = seen["cancel_sim"]
+    before = [(ts, z) for _, ts, z in seen["q"] if t_c - 0.2 <= ts <= t_c]
+    assert abs(before[-1][1] - before[0][1]) / (before[-1][0] - before[0][0]) > 0.005  # was descending (m/s)
+    final = seen["q"][-1][2]
+    last_moving = max(ts for _, ts, z in seen["q"] if abs(z - final) > STILL)
+    still_at = min(ts for _, ts, _z in seen["q"] if ts > last_moving)  # first joint state at rest
+    print(f"cancel: the torso was at rest {1000 * (still_at - t_c):.0f} ms of sim time after the request")
+    assert still_at - t_c < 0.05, still_at - t_c
     assert not judge(node)["on_table"]  # cancelled in the air: still held
 
 
