@@ -69,7 +69,7 @@ def real_time_factor() -> None:
         py_trees.blackboard.Blackboard.clear()
         res, h = run_episode(None, lib[name], poses[1], InHandPose(np.radians(theta)), estimator=est, seed=1)
         h.world.close()
-        first = " (first: includes loading torch, models, imports)" if i == 0 else ""
+        first = " (first: includes loading the models and imports)" if i == 0 else ""
         print(f"episode {name:9s} {est:8s}: success={res.success}  sim {res.sim_time:.1f} s in {res.wall_time:.2f} s wall "
               f"-> {res.sim_time / res.wall_time:.1f}x real time{first}")
 

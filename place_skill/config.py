@@ -32,7 +32,7 @@ class PlaceConfig:
     path: str = "kept_in_place"  # kept_in_place | joint_line
     alignment_tolerance: float = 0.03  # rad between the commanded and reached placing normal
     settle_time: float = 0.3  # s to hold still after the alignment
-    slip_threshold: float = 0.2  # rad the re-estimated placing normal may move during the alignment
+    slip_threshold: float = 0.2  # rad the re-estimated placing normal may move during the alignment or the descent
     # descent and contact
     contact_threshold: float = 4.0  # free-air standard deviations each pad's reading must move at a contact
     contact_force: float = 0.5  # N: drop of the wrist's carried load that confirms a contact

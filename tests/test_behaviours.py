@@ -179,6 +179,23 @@ def test_preemption_mid_descent_stops_the_motion():
     assert robot.stops == stops + 1 and robot.state.value == "stopped"
 
 
+@pytest.mark.parametrize("turn, slipped", [(0.4, True), (0.05, False)])
+def test_a_slip_while_lowering_stops_the_descent_before_the_table(turn, slipped):
+    """The object turns in the hand mid-descent: re-estimated in free air, the placing normal has
+    moved beyond slip_threshold: stop, object_slipped, the gripper stays closed. A small turn
+    within the threshold is placed."""
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT)
+    root = build(robot)
+    assert tick_into_descent(root, robot, 0.6)
+    robot.theta += turn
+    status = tick_until_done(root, robot)
+    if slipped:
+        assert status is Status.FAILURE and error().code == "object_slipped" and "while lowering" in error().message
+        assert robot.opened_at is None and robot.state.value == "stopped" and not result().touched_table
+    else:
+        assert status is Status.SUCCESS, error()
+
+
 @pytest.mark.parametrize("fault, code", [("dropout", "sensor_dropout"), ("nan", "sensor_invalid"), ("frozen", "sensor_invalid"),
                                          ("range", "sensor_invalid"), ("wrench_nan", "sensor_invalid"), ("wrench_lost", "sensor_dropout")])
 def test_an_invalid_stream_during_the_descent_stops_the_robot(fault, code):

@@ -108,6 +108,12 @@ def test_a_slip_is_injected_only_into_a_held_object(lib, arm_poses):
     h.world.close()
     assert h.injected == [True] and not res.unsafe, (res.failure_code, res.failure_message)
     assert res.success or res.failure_code == "object_slipped"  # re-estimated after the alignment, or refused
+    py_trees.blackboard.Blackboard.clear()
+    res, h = run_episode(None, lib["cylinder"], arm_poses[0], pose, estimator="mocap", seed=3,
+                         faults=[ObjectSlip(start=0.1, phase="lower", angle=0.4)])
+    h.world.close()  # a slip while lowering: stopped in the air, still held (it used to be released tilted)
+    assert h.injected == [True] and res.failure_code == "object_slipped" and not res.unsafe, (res.failure_code, res.unsafe)
+    assert res.verdict["touching_gripper"] and not res.verdict["on_table"]
 
 
 def test_example_task_tree_runs_end_to_end(lib, arm_poses):

@@ -59,7 +59,7 @@ def create_place_by_touch(
     phases = [
         (EstimatePlacingNormal("EstimatePlacingNormal", cache=cache, **common), cfg.estimate_timeout),
         (AlignObject("AlignObject", placing_configurations=placing_configurations, cache=cache, **common), cfg.align_timeout),
-        (LowerUntilContact("LowerUntilContact", **common), cfg.lower_timeout),
+        (LowerUntilContact("LowerUntilContact", cache=cache, **common), cfg.lower_timeout),
         (VerifyAndCorrect("VerifyAndCorrect", **common), cfg.verify_timeout),
         (ReleaseAndRetract("ReleaseAndRetract", cache=cache, **common), cfg.release_timeout),
     ]

@@ -19,8 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 from py_trees.common import Status
 
+from estimators.base import Estimator
+from estimators.types import Observation
 from motion.descent import descent_plan
 from place_skill.behaviours.base import PhaseBehaviour
+from place_skill.behaviours.slip_watch import SlipWatch
 from place_skill.contact import ContactConfig, ContactDetector
 from place_skill.contact_point import contact_point, reaction
 from place_skill.errors import FailureCode
@@ -45,9 +48,11 @@ class Outcome:
 
 
 class Descent:
-    """One descent of at most ``travel`` m at ``speed`` m/s, driven by the owning phase's ticks."""
+    """One descent of at most ``travel`` m at ``speed`` m/s, driven by the owning phase's ticks.
+    ``slip_estimator``: the run's estimator, to watch for a slip in free air (None: no watch)."""
 
-    def __init__(self, phase: PhaseBehaviour, threshold: float, speed: float, travel: float):
+    def __init__(self, phase: PhaseBehaviour, threshold: float, speed: float, travel: float,
+                 slip_estimator: Estimator | None = None):
         self.phase, self.robot, cfg = phase, phase.robot, phase.config
         self.detector = ContactDetector(
             ContactConfig(threshold, force=cfg.contact_force, calibration_samples=cfg.contact_calibration_samples,
@@ -65,6 +70,7 @@ class Descent:
         self.resumes = 0
         self.free_wrench: np.ndarray | None = None
         self.reactions: list = []  # (dF_W, dtau_W, o_W) while pressing: locate the contact
+        self.slip_watch = None if slip_estimator is None else SlipWatch(slip_estimator, cfg.slip_threshold, cfg.estimate_max_jump)
         self._go(q, travel, self.speed)
 
     def _go(self, q: np.ndarray, travel: float, speed: float) -> None:
@@ -111,6 +117,9 @@ class Descent:
             d.freeze()
             self._go(q, PRESS_TRAVEL, min(PRESS_SPEED, self.speed))
             return None
+        if (moved := self._slipped(q, tactile, wrench, now)) is not None:
+            return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"the placing normal moved by {moved:.2f} rad in the hand "
+                                                                      f"while lowering (> {self.phase.config.slip_threshold})")
         if lag > max(0.02, 5 * d.config.stall_error):
             return self._end(code=FailureCode.MOTION_FAILED, message=f"descent blocked {1000 * lag:.0f} mm behind its command without a plausible contact")
         state, why = r.motion_state()
@@ -146,6 +155,8 @@ class Descent:
                              message=f"implausible contact: pressed {1000 * PRESS_TRAVEL:.0f} mm on a contact the pads did not confirm ({d.describe()})")
         self.resumes += 1
         self.reactions = []
+        if self.slip_watch is not None:
+            self.slip_watch.restart_window()
         if self.resumes > MAX_RESUMES:
             return self._end(code=FailureCode.SENSOR_INVALID, message=f"{self.resumes} suspected contacts vanished: the streams are not trustworthy")
         left = self.travel - (self.z_start - float(r.kinematics.tcp_pose(q)[2, 3]))
@@ -154,6 +165,19 @@ class Descent:
             return self._end(code=FailureCode.NO_TABLE_CONTACT, message=f"no table contact within {self.travel:.3f} m of descent")
         self._go(q, left, self.speed)
         return None
+
+    def _slipped(self, q: np.ndarray, tactile, wrench, now: float) -> float | None:
+        """Feed the slip watch a free-air frame; the angle the object turned by, once beyond the threshold."""
+        w = self.slip_watch
+        if w is None:
+            return None
+        est = w.estimator
+        mocap = self.robot.mocap() if est.needs_mocap else None
+        if est.needs_mocap and mocap is None:
+            return None
+        R_WG = self.robot.kinematics.tcp_pose(q)[:3, :3]
+        return w.update(Observation(np.asarray(tactile, dtype=float), R_WG, None if wrench is None else np.asarray(wrench, dtype=float),
+                                    now, mocap, self.robot.pad_layout))
 
     def _contact(self, q: np.ndarray) -> Contact:
         d = self.detector
@@ -179,15 +203,23 @@ class _NoJoints(Exception):
 class LowerUntilContact(PhaseBehaviour):
     phase = "lower"
 
-    def __init__(self, name: str = "LowerUntilContact", **kw):
+    def __init__(self, name: str = "LowerUntilContact", cache: dict | None = None, **kw):
         super().__init__(name, **kw)
         self.descent: Descent | None = None
+        self._cache = {} if cache is None else cache  # the estimators EstimatePlacingNormal loaded
+
+    def _slip_estimator(self) -> Estimator | None:
+        """The run's estimator if the estimate it made is trusted (the slip watch re-runs it)."""
+        e = self.get("estimate")
+        if e is None or not e.ok:
+            return None
+        return next((v for v in self._cache.values() if v.name == e.estimator), None)
 
     def _start(self) -> None:
         self.descent = None
         try:
             self.descent = Descent(self, float(self.param("contact_threshold")), float(self.param("descent_speed")),
-                                   float(self.param("max_travel")))
+                                   float(self.param("max_travel")), self._slip_estimator())
         except _NoJoints:
             self._error = (FailureCode.SENSOR_DROPOUT, "no joint state")
 

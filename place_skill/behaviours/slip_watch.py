@@ -1,0 +1,59 @@
+"""Slip detection while lowering: the alignment's slip check, repeated in free air.
+
+The alignment re-estimates the placing normal once it has settled (``AlignObject``); nothing
+looked at the grasp again until the table was touched, so an object that turned in the hand on the
+way down was lowered tilted, released and fell (measured: mocap, cylinder, a 0.4 rad slip 0.1 s
+into the descent: a 61 N impact). :class:`SlipWatch` keeps the last ``SLIP_WINDOW`` frames of the
+descent and every ``SLIP_CHECK_PERIOD`` s re-estimates the placing normal in G on them with the
+run's estimator (:func:`estimators.window.window_estimate`: per-taxel median, halves that must
+agree). The first trusted window is the reference (the gripper holds its orientation while
+lowering, so gravity pulls the same way on every window); a later one more than ``slip_threshold``
+rad from it is a slip. A window that is not ``ok`` (e.g. spanning the slip itself, whose halves
+disagree) decides nothing. Cost: one window estimate (about 1.5 ms with the tactile network) every
+25 ticks; the other ticks only store the frame.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from estimators.base import Estimator
+from estimators.types import Observation
+from estimators.window import window_estimate
+
+SLIP_WINDOW = 10  # frames per re-estimate (0.1 s at 100 Hz)
+SLIP_CHECK_PERIOD = 0.25  # s between re-estimates
+
+
+class SlipWatch:
+    """``update`` each free-air frame; it returns the angle (rad) the placing normal moved in G once
+    that exceeds ``threshold``, else None. ``largest`` is the largest movement seen."""
+
+    def __init__(self, estimator: Estimator, threshold: float, max_jump: float):
+        self.estimator, self.threshold, self.max_jump = estimator, threshold, max_jump
+        self.frames: deque[Observation] = deque(maxlen=SLIP_WINDOW)
+        self.reference: np.ndarray | None = None  # z_p_G of the first trusted window
+        self.largest = 0.0
+        self._checked_at: float | None = None
+
+    def restart_window(self) -> None:
+        """Forget the frames (after a press that touched something): the next window starts fresh."""
+        self.frames.clear()
+
+    def update(self, obs: Observation) -> float | None:
+        self.frames.append(obs)
+        due = self._checked_at is None or obs.timestamp - self._checked_at >= SLIP_CHECK_PERIOD
+        if len(self.frames) < SLIP_WINDOW or not due:
+            return None
+        self._checked_at = obs.timestamp
+        again = window_estimate(self.estimator, list(self.frames), self.max_jump)
+        if not again.ok:
+            return None
+        if self.reference is None:
+            self.reference = again.z_p_G
+            return None
+        angle = float(np.arccos(np.clip(again.z_p_G @ self.reference, -1.0, 1.0)))
+        self.largest = max(self.largest, angle)
+        return angle if angle > self.threshold else None
