@@ -53,7 +53,7 @@ class PlaceConfig:
     drop_fraction: float = 0.5  # of the weight lost by the wrist while opening that means a fall
     retreat_distance: float = 0.10
     retouch: bool = True  # close on the object again after the release to check that it stood still
-    stay_tilt: float = 0.7  # rad from vertical of the re-estimated placing normal beyond which the object fell over
+    stay_tilt: float = 0.7  # rad from vertical of the re-estimated placing axis (sign-free) beyond which the object fell over
     retreat_speed: float = 0.05
     # per-phase timeouts on the robot's clock
     estimate_timeout: float = 3.0

@@ -434,3 +434,40 @@ def test_a_re_estimate_that_cannot_be_trusted_is_no_success():
     e = error()
     assert e.code.value == "placement_unconfirmed" and e.phase == "release" and "low_confidence" in e.message, e
     assert not result().success and robot.closed >= 1
+
+
+@pytest.mark.parametrize("turn, fell", [(np.pi, False), (np.pi / 2, True)])
+def test_the_re_estimate_after_the_release_is_judged_by_its_axis(monkeypatch, turn, fell):
+    """With the table under the object the estimators cannot tell up from down: a re-estimate
+    turned by pi (same axis) is a standing object; one turned by pi/2 (a fall) is not."""
+    import dataclasses
+
+    import estimators.registry as reg
+    from estimators.linefit import PCAEstimator
+    from motion.rotation import axis_angle
+
+    class TurnedAfterRegrip(PCAEstimator):
+        turned = False
+
+        def _estimate(self, obs):
+            e = super()._estimate(obs)
+            if self.turned and e.R_GO is not None:
+                return dataclasses.replace(e, R_GO=axis_angle(e.R_GO[:, 0], turn) @ e.R_GO)  # about its own x axis
+            return e
+
+    est = TurnedAfterRegrip()
+    monkeypatch.setitem(reg._registered, "turned_pca", lambda **kw: est)
+
+    class Regripped(FakeRobot):
+        def close_gripper(self):
+            super().close_gripper()
+            est.turned = True
+
+    robot = Regripped(theta=0.5, contact_height=CONTACT)
+    root = build(robot, estimator="turned_pca")
+    status = tick_until_done(root, robot)
+    if fell:
+        assert status is Status.FAILURE and error().code.value == "object_moved" and "placing axis" in error().message
+    else:
+        assert status is Status.SUCCESS, error()
+        assert result().stay_tilt < 0.1

@@ -23,6 +23,7 @@ while the gripper presses it down by P.
 5. **Re-touch** (``retouch``, on by default): the fingers close again. They must stop within
    ``RETOUCH_TOLERANCE`` of where they held the object (else ``object_moved``), and the run's
    estimator re-estimates the re-gripped object: no trusted estimate -> ``placement_unconfirmed``;
+   its placing axis (sign-free: with the table under it the estimators cannot tell up from down)
    more than ``stay_tilt`` from vertical -> ``object_moved`` (both: the object is held again).
    Then the gripper opens again and G retreats by ``retreat_distance``; success only after the
    retreat is done. Known gap (docs/safety.md): a box that tips over *in the plane of the pads*

@@ -71,10 +71,13 @@ class Retouch:
                 return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"the re-estimate of the re-gripped object came back "
                                                                     f"{again.status.value} ({again.reason}): cannot confirm "
                                                                     "that it stands; it is held again")
-            tilt = float(np.arccos(np.clip((R_WG @ again.z_p_G) @ Z, -1.0, 1.0)))
+            # the axis, not the direction: with the table carrying the object, gravity no longer tells
+            # the estimators which end is down (a standing cuboid came back 2.50 rad "from vertical");
+            # a fall turns the axis by ~90 deg, which this still sees
+            tilt = float(np.arccos(np.clip(abs((R_WG @ again.z_p_G) @ Z), 0.0, 1.0)))
             self.result().stay_tilt = tilt
             if tilt > self.config.stay_tilt:
-                return self.fail(FailureCode.OBJECT_MOVED, f"re-estimated after the release, the placing normal is "
+                return self.fail(FailureCode.OBJECT_MOVED, f"re-estimated after the release, the placing axis is "
                                                            f"{tilt:.2f} rad from vertical (> {self.config.stay_tilt}): "
                                                            "the object fell over; it is held again")
         self.robot.open_gripper()
