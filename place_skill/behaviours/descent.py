@@ -118,8 +118,9 @@ class Descent:
             self._go(q, PRESS_TRAVEL, min(PRESS_SPEED, self.speed))
             return None
         if (moved := self._slipped(q, tactile, wrench, now)) is not None:
-            return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"the placing normal moved by {moved:.2f} rad in the hand "
-                                                                      f"while lowering (> {self.phase.config.slip_threshold})")
+            return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"the re-estimated placing normal jumped by {moved:.2f} rad "
+                                                                      f"while lowering (> {self.phase.config.slip_threshold}): the "
+                                                                      "object slipped in the hand, or the estimate is not stable")
         if lag > max(0.02, 5 * d.config.stall_error):
             return self._end(code=FailureCode.MOTION_FAILED, message=f"descent blocked {1000 * lag:.0f} mm behind its command without a plausible contact")
         state, why = r.motion_state()

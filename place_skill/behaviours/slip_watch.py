@@ -6,11 +6,13 @@ way down was lowered tilted, released and fell (measured: mocap, cylinder, a 0.4
 into the descent: a 61 N impact). :class:`SlipWatch` keeps the last ``SLIP_WINDOW`` frames of the
 descent and every ``SLIP_CHECK_PERIOD`` s re-estimates the placing normal in G on them with the
 run's estimator (:func:`estimators.window.window_estimate`: per-taxel median, halves that must
-agree). The first trusted window is the reference (the gripper holds its orientation while
-lowering, so gravity pulls the same way on every window); a later one more than ``slip_threshold``
-rad from it is a slip. A window that is not ``ok`` (e.g. spanning the slip itself, whose halves
-disagree) decides nothing. Cost: one window estimate (about 1.5 ms with the tactile network) every
-25 ticks; the other ticks only store the frame.
+agree). A slip is sudden: a trusted window more than ``slip_threshold`` rad from the previous
+trusted one, at most ``SLIP_MAX_GAP`` s earlier. Comparing with the descent's first window instead
+misfired: under the realistic pads the network's estimate of a cylinder that did not move (its
+tilt stayed 1.6-1.8 deg) drifted by 1.28 rad over 1.25 s, through two unsteady windows. A window
+that is not ``ok`` (e.g. one spanning the slip itself) decides nothing; after a longer gap the
+next trusted window starts the comparison afresh. Cost: one window estimate (about 1.5 ms with
+the tactile network) every 25 ticks; the other ticks only store the frame.
 """
 
 from __future__ import annotations
@@ -25,22 +27,26 @@ from estimators.window import window_estimate
 
 SLIP_WINDOW = 10  # frames per re-estimate (0.1 s at 100 Hz)
 SLIP_CHECK_PERIOD = 0.25  # s between re-estimates
+SLIP_MAX_GAP = 0.6  # s: trusted windows further apart (more than one unsteady window between) are not compared
 
 
 class SlipWatch:
-    """``update`` each free-air frame; it returns the angle (rad) the placing normal moved in G once
-    that exceeds ``threshold``, else None. ``largest`` is the largest movement seen."""
+    """``update`` each free-air frame; it returns the angle (rad) the placing normal jumped by in G
+    between two trusted windows once that exceeds ``threshold``, else None. ``largest`` is the
+    largest jump seen."""
 
     def __init__(self, estimator: Estimator, threshold: float, max_jump: float):
         self.estimator, self.threshold, self.max_jump = estimator, threshold, max_jump
         self.frames: deque[Observation] = deque(maxlen=SLIP_WINDOW)
-        self.reference: np.ndarray | None = None  # z_p_G of the first trusted window
+        self.last: tuple[float, np.ndarray] | None = None  # (time, z_p_G) of the last trusted window
         self.largest = 0.0
         self._checked_at: float | None = None
 
     def restart_window(self) -> None:
-        """Forget the frames (after a press that touched something): the next window starts fresh."""
+        """Forget the frames and the last window (after a press that touched something): the
+        comparison starts afresh."""
         self.frames.clear()
+        self.last = None
 
     def update(self, obs: Observation) -> float | None:
         self.frames.append(obs)
@@ -51,9 +57,9 @@ class SlipWatch:
         again = window_estimate(self.estimator, list(self.frames), self.max_jump)
         if not again.ok:
             return None
-        if self.reference is None:
-            self.reference = again.z_p_G
+        last, self.last = self.last, (obs.timestamp, again.z_p_G)
+        if last is None or obs.timestamp - last[0] > SLIP_MAX_GAP + 1e-6:
             return None
-        angle = float(np.arccos(np.clip(again.z_p_G @ self.reference, -1.0, 1.0)))
+        angle = float(np.arccos(np.clip(again.z_p_G @ last[1], -1.0, 1.0)))
         self.largest = max(self.largest, angle)
         return angle if angle > self.threshold else None
