@@ -327,3 +327,28 @@ def test_two_namespaced_robots_do_not_see_each_other(ros_env):
         assert not after["on_table"] and abs(after["height_error"] - before["height_error"]) < 1e-3  # untouched
     finally:
         assert stop(skill, sim) == [0, 0]
+
+
+def test_a_skill_started_while_another_process_loads_the_cpu_places_without_a_sensor_failure(ros_env):
+    """The start race: under a CPU burner on the other core, a freshly started simulator and skill
+    (default parameters) come up and run a goal whose streams never fail. The 20-start version
+    is bench/bench_ros_start.py."""
+    node, _, _ = ros_env
+    ns = "/robot3"
+    burner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    sim = start("sim", "object:=cylinder", "seed:=4", "theta_deg:=20.0", ns=ns)
+    skill = start("skill", "use_sim_time:=true", ns=ns)
+    try:
+        wait_for(node, f"{ns}{SKILL}/start")
+        wait_for(node, f"{ns}{SIM}/handover")
+        client = ActionClient(node, PlaceByTouch, f"{ns}{SKILL}/place")
+        assert client.wait_for_server(timeout_sec=30)
+        status, r, fbs = send_goal(node, client, PlaceByTouch.Goal())
+        client.destroy()
+        assert r.failure_code not in ("sensor_dropout", "sensor_invalid"), r.failure_message
+        assert "lower" in [f.phase for f in fbs]  # it got as far as lowering
+        assert (status == 4 and r.success) or (status == 6 and r.failure_code in {c.value for c in FailureCode})
+    finally:
+        burner.kill()
+        burner.wait()
+        assert stop(skill, sim) == [0, 0]
