@@ -33,10 +33,9 @@ from place_skill.robot import gripper_pose
 class AlignObject(PhaseBehaviour):
     phase = "align"
 
-    def __init__(self, name: str = "AlignObject", placing_configurations=(), cache: dict | None = None, **kw):
+    def __init__(self, name: str = "AlignObject", placing_configurations=(), **kw):
         super().__init__(name, **kw)
         self.placing_configurations = tuple(placing_configurations)
-        self._cache = {} if cache is None else cache  # shared with EstimatePlacingNormal
 
     def setup(self, **kwargs) -> None:
         """Also imports TOPP-RA now, so the first alignment plan does not wait ~1.5 s for it."""
@@ -63,8 +62,7 @@ class AlignObject(PhaseBehaviour):
             self._error = (FailureCode.SENSOR_DROPOUT, "no joint state")
             return
         self._z_p_G = e.z_p_G
-        self._estimator_key = next((k for k, v in self._cache.items() if v.name == e.estimator), None)
-        est = self._cache.get(self._estimator_key)
+        self._estimator = est = self.trusted_estimator()
         self._needs_mocap = bool(est is not None and est.needs_mocap)
         self._future = self.executor.submit(
             plan_alignment, self.robot.kinematics, q, e.z_p_G, AlignmentOptions(path=self.config.path), self.placing_configurations
@@ -126,7 +124,7 @@ class AlignObject(PhaseBehaviour):
     def _check_slip(self) -> Status:
         """Re-estimate on the settling window; a moved placing normal (in G) is a slip."""
         e = self.get("estimate")
-        est = self._cache.get(self._estimator_key)
+        est = self._estimator
         self.slip_angle = None
         usable = [o for o in self._after if est is None or not est.needs_mocap or o.mocap_R_WO is not None]
         if est is not None and len(usable) >= 3:

@@ -17,6 +17,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
+from estimators.base import Estimator
 from place_skill.config import DEFAULT_NAMESPACE, PlaceConfig
 from place_skill.errors import Failure, FailureCode, from_exception
 from place_skill.executor import thread_executor
@@ -32,8 +33,9 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
     phase = "phase"
 
     def __init__(self, name: str, namespace: str = DEFAULT_NAMESPACE, config: PlaceConfig | None = None,
-                 robot: Robot | None = None, executor: Executor | None = None):
+                 robot: Robot | None = None, executor: Executor | None = None, cache: dict | None = None):
         super().__init__(name=name)
+        self._cache: dict[str, Estimator] = {} if cache is None else cache  # loaded estimators, shared by the phases
         self.namespace = namespace
         self.config = config or PlaceConfig()
         self.robot = robot
@@ -157,6 +159,14 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         if state is not MotionState.DONE:
             return self.fail(FailureCode.MOTION_FAILED, f"{what} {state.value}: {why}")
         return None
+
+    def trusted_estimator(self) -> Estimator | None:
+        """The loaded estimator that made the blackboard's estimate, if that estimate is trusted
+        (phases that re-estimate call it; they must read ``estimate``)."""
+        e = self.get("estimate")
+        if e is None or not e.ok:
+            return None
+        return next((v for v in self._cache.values() if v.name == e.estimator), None)
 
     def load(self, wrench: np.ndarray | None, q: np.ndarray | None) -> float | None:
         """The wrist's carried load (N, see ``place_skill.robot.carried_load``), None without F/T."""

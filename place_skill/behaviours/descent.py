@@ -204,23 +204,15 @@ class _NoJoints(Exception):
 class LowerUntilContact(PhaseBehaviour):
     phase = "lower"
 
-    def __init__(self, name: str = "LowerUntilContact", cache: dict | None = None, **kw):
+    def __init__(self, name: str = "LowerUntilContact", **kw):
         super().__init__(name, **kw)
         self.descent: Descent | None = None
-        self._cache = {} if cache is None else cache  # the estimators EstimatePlacingNormal loaded
-
-    def _slip_estimator(self) -> Estimator | None:
-        """The run's estimator if the estimate it made is trusted (the slip watch re-runs it)."""
-        e = self.get("estimate")
-        if e is None or not e.ok:
-            return None
-        return next((v for v in self._cache.values() if v.name == e.estimator), None)
 
     def _start(self) -> None:
         self.descent = None
         try:
             self.descent = Descent(self, float(self.param("contact_threshold")), float(self.param("descent_speed")),
-                                   float(self.param("max_travel")), self._slip_estimator())
+                                   float(self.param("max_travel")), self.trusted_estimator())
         except _NoJoints:
             self._error = (FailureCode.SENSOR_DROPOUT, "no joint state")
 

@@ -28,9 +28,8 @@ MIN_WINDOW_FRAMES = 3
 class EstimatePlacingNormal(PhaseBehaviour):
     phase = "estimate"
 
-    def __init__(self, name: str = "EstimatePlacingNormal", cache: dict | None = None, **kw):
-        super().__init__(name, **kw)
-        self._cache: dict[str, estimators.Estimator] = {} if cache is None else cache
+    def __init__(self, name: str = "EstimatePlacingNormal", **kw):
+        super().__init__(name, **kw)  # ``cache``: the loaded estimators, shared with the later phases
 
     def setup(self, **kwargs) -> None:
         """Also loads the configured estimator now (a model file takes ~1 s to load with torch), so

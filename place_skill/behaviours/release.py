@@ -54,11 +54,9 @@ ALARM_FRAMES = 3  # frames a release alarm must hold (the object settling as the
 class ReleaseAndRetract(Retouch, PhaseBehaviour):
     phase = "release"
 
-    def __init__(self, name: str = "ReleaseAndRetract", unload_travel: float = 0.006, unload_speed: float = 0.002,
-                 cache: dict | None = None, **kw):
+    def __init__(self, name: str = "ReleaseAndRetract", unload_travel: float = 0.006, unload_speed: float = 0.002, **kw):
         super().__init__(name, **kw)
         self.unload_travel, self.unload_speed = unload_travel, unload_speed
-        self._cache = {} if cache is None else cache  # the estimators EstimatePlacingNormal loaded
 
     def _start(self) -> None:
         self._stage = "unloading"

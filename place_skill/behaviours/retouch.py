@@ -1,7 +1,7 @@
 """The release's re-touch (``ReleaseAndRetract``, step 5): after the stay time the fingers close
 on the object again; where they stop and what the run's estimator says of the re-gripped object
 decide whether it stood still. Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
-whose state (``contact``, ``_closed_at``, ``_cache``, ``_stage``) it reads."""
+whose state (``contact``, ``_closed_at``, ``_stage``) and ``trusted_estimator`` it uses."""
 
 from __future__ import annotations
 
@@ -88,10 +88,7 @@ class Retouch:
     def _stay_estimator(self):
         """The run's estimator if it can judge a re-gripped object (it reads the pads or the
         motion capture; an F/T-only one cannot: the table carries the object), else None."""
-        e = self.get("estimate")
-        if e is None or not e.ok:
-            return None
-        est = next((v for v in self._cache.values() if v.name == e.estimator), None)
+        est = self.trusted_estimator()
         if est is None or not (est.needs_tactile or est.needs_mocap):
             return None
         return est
