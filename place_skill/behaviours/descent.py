@@ -20,7 +20,6 @@ import numpy as np
 from py_trees.common import Status
 
 from estimators.base import Estimator
-from estimators.types import Observation
 from motion.descent import descent_plan
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.behaviours.slip_watch import SlipWatch
@@ -70,7 +69,8 @@ class Descent:
         self.resumes = 0
         self.free_wrench: np.ndarray | None = None
         self.reactions: list = []  # (dF_W, dtau_W, o_W) while pressing: locate the contact
-        self.slip_watch = None if slip_estimator is None else SlipWatch(slip_estimator, cfg.slip_threshold, cfg.estimate_max_jump)
+        self.slip_watch = None if slip_estimator is None else SlipWatch(slip_estimator, cfg.slip_threshold, cfg.estimate_max_jump,
+                                                                        self.robot.pad_layout)
         self._go(q, travel, self.speed)
 
     def _go(self, q: np.ndarray, travel: float, speed: float) -> None:
@@ -172,13 +172,11 @@ class Descent:
         w = self.slip_watch
         if w is None:
             return None
-        est = w.estimator
-        mocap = self.robot.mocap() if est.needs_mocap else None
-        if est.needs_mocap and mocap is None:
-            return None
-        R_WG = self.robot.kinematics.tcp_pose(q)[:3, :3]
-        return w.update(Observation(np.asarray(tactile, dtype=float), R_WG, None if wrench is None else np.asarray(wrench, dtype=float),
-                                    now, mocap, self.robot.pad_layout))
+
+        def pose():
+            return self.robot.kinematics.tcp_pose(q)[:3, :3], self.robot.mocap() if w.estimator.needs_mocap else None
+
+        return w.update(np.asarray(tactile, dtype=float), None if wrench is None else np.asarray(wrench, dtype=float), now, pose)
 
     def _contact(self, q: np.ndarray) -> Contact:
         d = self.detector

@@ -12,16 +12,20 @@ misfired: under the realistic pads the network's estimate of a cylinder that did
 tilt stayed 1.6-1.8 deg) drifted by 1.28 rad over 1.25 s, through two unsteady windows. A window
 that is not ``ok`` (e.g. one spanning the slip itself) decides nothing; after a longer gap the
 next trusted window starts the comparison afresh. Cost: one window estimate (about 1.5 ms with
-the tactile network) every 25 ticks; the other ticks only store the frame.
+the tactile network) every 25 ticks; the other ticks only store the frame (the gripper's
+orientation and the motion capture, which the estimate takes from the newest frame only, are
+read at the check).
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 
 import numpy as np
 
 from estimators.base import Estimator
+from estimators.sensor_profile import PadLayout
 from estimators.types import Observation
 from estimators.window import window_estimate
 
@@ -33,11 +37,11 @@ SLIP_MAX_GAP = 0.6  # s: trusted windows further apart (more than one unsteady w
 class SlipWatch:
     """``update`` each free-air frame; it returns the angle (rad) the placing normal jumped by in G
     between two trusted windows once that exceeds ``threshold``, else None. ``largest`` is the
-    largest jump seen."""
+    largest jump seen. ``layout``: the robot's pad layout."""
 
-    def __init__(self, estimator: Estimator, threshold: float, max_jump: float):
-        self.estimator, self.threshold, self.max_jump = estimator, threshold, max_jump
-        self.frames: deque[Observation] = deque(maxlen=SLIP_WINDOW)
+    def __init__(self, estimator: Estimator, threshold: float, max_jump: float, layout: PadLayout | None = None):
+        self.estimator, self.threshold, self.max_jump, self.layout = estimator, threshold, max_jump, layout
+        self.frames: deque[tuple[np.ndarray, np.ndarray | None]] = deque(maxlen=SLIP_WINDOW)  # (tactile, wrench)
         self.last: tuple[float, np.ndarray] | None = None  # (time, z_p_G) of the last trusted window
         self.largest = 0.0
         self._checked_at: float | None = None
@@ -48,17 +52,24 @@ class SlipWatch:
         self.frames.clear()
         self.last = None
 
-    def update(self, obs: Observation) -> float | None:
-        self.frames.append(obs)
-        due = self._checked_at is None or obs.timestamp - self._checked_at >= SLIP_CHECK_PERIOD
+    def update(self, tactile: np.ndarray, wrench: np.ndarray | None, now: float,
+               pose: Callable[[], tuple[np.ndarray, np.ndarray | None]]) -> float | None:
+        """One frame (tactile (2, rows, columns), wrench (6,) or None, time s). ``pose()`` gives
+        (R^W_G, the motion capture's R^W_O' or None) and is called only when a check is due."""
+        self.frames.append((tactile, wrench))
+        due = self._checked_at is None or now - self._checked_at >= SLIP_CHECK_PERIOD
         if len(self.frames) < SLIP_WINDOW or not due:
             return None
-        self._checked_at = obs.timestamp
-        again = window_estimate(self.estimator, list(self.frames), self.max_jump)
+        R_WG, mocap = pose()
+        if self.estimator.needs_mocap and mocap is None:
+            return None
+        self._checked_at = now
+        window = [Observation(t, R_WG, w, now, mocap, self.layout) for t, w in self.frames]
+        again = window_estimate(self.estimator, window, self.max_jump)
         if not again.ok:
             return None
-        last, self.last = self.last, (obs.timestamp, again.z_p_G)
-        if last is None or obs.timestamp - last[0] > SLIP_MAX_GAP + 1e-6:
+        last, self.last = self.last, (now, again.z_p_G)
+        if last is None or now - last[0] > SLIP_MAX_GAP + 1e-6:
             return None
         angle = float(np.arccos(np.clip(again.z_p_G @ last[1], -1.0, 1.0)))
         self.largest = max(self.largest, angle)
