@@ -25,8 +25,7 @@ class SimHarness:
             raise ValueError(f"tree rate {tree_rate} Hz must divide the physics rate {1 / world.config.time_step:.0f} Hz")
         self.world, self.robot, self.root = world, robot, root
         self.steps_per_tick = int(round(steps))
-        self.faults: list[list] = []  # [fault, active, done]
-        self.injected: list[bool] = []  # per fault: applied (False: never due, or skipped as not applicable)
+        self.faults: list[list] = []  # [fault, active, done, injected]
         self.on_tick: list[Callable[[SimHarness, int], None]] = []
         self.ticks = 0
         self.preempted = False
@@ -34,19 +33,23 @@ class SimHarness:
         py_trees.trees.setup(root, robot=robot, executor=InlineExecutor())
 
     def add_fault(self, fault: Fault) -> None:
-        self.faults.append([fault, False, False])
-        self.injected.append(False)
+        self.faults.append([fault, False, False, False])
+
+    @property
+    def injected(self) -> list[bool]:
+        """Per fault: applied (False: never due, or skipped as not applicable when due)."""
+        return [f[3] for f in self.faults]
 
     def _faults(self) -> None:
         t = self.world.time - self.start_time
-        for i, f in enumerate(self.faults):
-            fault, active, done = f
+        for f in self.faults:
+            fault, active, done, _ = f
             if not active and not done and fault.due(self, t):
                 if not fault.applicable(self):
                     f[2] = True
                     continue
                 fault.apply(self)
-                f[1] = self.injected[i] = True
+                f[1] = f[3] = True
             if f[1] and not f[2] and fault.over(self, t):
                 fault.clear(self)
                 f[1], f[2] = False, True
