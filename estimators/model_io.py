@@ -118,8 +118,8 @@ def load_model(path: str | Path, variant: str | None = None) -> tuple[NumpyPlaci
     except Exception as exc:
         raise ModelFileError(f"{path}: not a readable model file ({type(exc).__name__})") from None
     want = expected_shapes(v, stride, hidden, (layout.rows, layout.columns))
-    if set(weights) != set(want) or any(weights[k].shape != want[k] for k in want):
-        odd = sorted(k for k in set(want) | set(weights) if k not in weights or k not in want or weights[k].shape != want[k])
+    odd = sorted(k for k in set(want) | set(weights) if k not in weights or k not in want or weights[k].shape != want[k])
+    if odd:
         raise ModelFileError(f"{path}: weights do not fit the recorded architecture ({', '.join(odd[:3])})")
     bad = [k for k, a in weights.items() if not np.issubdtype(a.dtype, np.floating) or not np.isfinite(a).all()]
     if bad:
