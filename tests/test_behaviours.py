@@ -8,11 +8,7 @@ import pytest
 from fakes import FakeRobot, line_image, tick_into_descent, tick_until_done
 from py_trees.common import Status
 
-from estimators.base import Estimator
-from estimators.types import Estimate
-from estimators.types import Status as EstimateStatus
 from motion.errors import IKNotConvergedError
-from motion.rotation import axis_angle
 from place_skill.executor import InlineExecutor
 from place_skill.ports import PORTS, PlaceResult, read, read_result
 from trees import create_place_by_touch
@@ -496,30 +492,3 @@ def test_one_pad_fading_is_not_a_slip_both_pads_fading_is():
 
     assert not any(e.slip for e in run(np.array([0.3, 1.0])[:, None, None]))
     assert any(e.slip for e in run(np.array([0.3, 0.3])[:, None, None]))
-
-
-class _TagEstimator(Estimator):
-    """Scripted: the placing normal is turned about y_G by the angle written in taxel (0, 0, 0)."""
-
-    name = "tag"
-
-    def _estimate(self, obs):
-        return Estimate(EstimateStatus.OK, axis_angle([0.0, 1.0, 0.0], float(obs.tactile[0, 0, 0])), 1.0, "", self.name)
-
-
-@pytest.mark.parametrize("angles, slipped", [
-    ((0.0, 0.0, 0.6, 0.6), True),  # turned away from the aligned normal and stayed: a slip
-    ((0.6, 0.6, 0.0, 0.0), False),  # a wandering estimate coming back to the aligned normal: no slip
-])
-def test_the_slip_watch_does_not_call_a_return_to_the_aligned_normal_a_slip(angles, slipped):
-    from place_skill.behaviours.slip_watch import SLIP_CHECK_PERIOD, SLIP_WINDOW, SlipWatch
-
-    watch = SlipWatch(_TagEstimator(), threshold=0.2, max_jump=0.05, reference=np.array([0.0, 0.0, 1.0]))
-    t, found = 0.0, []
-    for a in angles:  # one trusted window per angle
-        for _ in range(int(SLIP_CHECK_PERIOD / 0.01) + SLIP_WINDOW):
-            img = np.zeros((2, 16, 16))
-            img[0, 0, 0] = a
-            found.append(watch.update(img, None, t, lambda: (np.eye(3), None)))
-            t += 0.01
-    assert any(f is not None for f in found) is slipped

@@ -48,11 +48,10 @@ class Outcome:
 
 class Descent:
     """One descent of at most ``travel`` m at ``speed`` m/s, driven by the owning phase's ticks.
-    ``slip_estimator``: the run's estimator, to watch for a slip in free air (None: no watch);
-    ``aligned_normal``: the placing normal in G that the alignment made vertical (unit (3,))."""
+    ``slip_estimator``: the run's estimator, to watch for a slip in free air (None: no watch)."""
 
     def __init__(self, phase: PhaseBehaviour, threshold: float, speed: float, travel: float,
-                 slip_estimator: Estimator | None = None, aligned_normal: np.ndarray | None = None):
+                 slip_estimator: Estimator | None = None):
         self.phase, self.robot, cfg = phase, phase.robot, phase.config
         self.detector = ContactDetector(
             ContactConfig(threshold, force=cfg.contact_force, calibration_samples=cfg.contact_calibration_samples,
@@ -71,7 +70,7 @@ class Descent:
         self.free_wrench: np.ndarray | None = None
         self.reactions: list = []  # (dF_W, dtau_W, o_W) while pressing: locate the contact
         self.slip_watch = None if slip_estimator is None else SlipWatch(slip_estimator, cfg.slip_threshold, cfg.estimate_max_jump,
-                                                                        self.robot.pad_layout, aligned_normal)
+                                                                        self.robot.pad_layout)
         self._go(q, travel, self.speed)
 
     def _go(self, q: np.ndarray, travel: float, speed: float) -> None:
@@ -210,10 +209,8 @@ class LowerUntilContact(PhaseBehaviour):
     def _start(self) -> None:
         self.descent = None
         try:
-            e = self.get("estimate")
             self.descent = Descent(self, float(self.param("contact_threshold")), float(self.param("descent_speed")),
-                                   float(self.param("max_travel")), self.trusted_estimator(),
-                                   None if e is None else e.z_p_G)
+                                   float(self.param("max_travel")), self.trusted_estimator())
         except _NoJoints:
             self._error = (FailureCode.SENSOR_DROPOUT, "no joint state")
 

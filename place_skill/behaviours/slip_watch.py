@@ -11,10 +11,7 @@ trusted one, at most ``SLIP_MAX_GAP`` s earlier. Comparing with the descent's fi
 misfired: under the realistic pads the network's estimate of a cylinder that did not move (its
 tilt stayed 1.6-1.8 deg) drifted by 1.28 rad over 1.25 s, through two unsteady windows. A window
 that is not ``ok`` (e.g. one spanning the slip itself) decides nothing; after a longer gap the
-next trusted window starts the comparison afresh. A jump back to within ``slip_threshold`` of
-the estimate the alignment turned upright (``reference``) is no slip either: the object is where
-the motion put it (measured: the network's estimate of a still cylinder wandered 74 deg off through
-two unsteady windows and came back to 5 deg; that return was stopped as a 0.94 rad slip). Cost: one window estimate (about 1.5 ms with
+next trusted window starts the comparison afresh. Cost: one window estimate (about 1.5 ms with
 the tactile network) every 25 ticks; the other ticks only store the frame (the gripper's
 orientation and the motion capture, which the estimate takes from the newest frame only, are
 read at the check).
@@ -40,13 +37,10 @@ SLIP_MAX_GAP = 0.6  # s: trusted windows further apart (more than one unsteady w
 class SlipWatch:
     """``update`` each free-air frame; it returns the angle (rad) the placing normal jumped by in G
     between two trusted windows once that exceeds ``threshold``, else None. ``largest`` is the
-    largest jump seen. ``layout``: the robot's pad layout; ``reference``: the placing normal in G
-    (unit (3,)) that the alignment made vertical, None to judge by the jump alone."""
+    largest jump seen. ``layout``: the robot's pad layout."""
 
-    def __init__(self, estimator: Estimator, threshold: float, max_jump: float, layout: PadLayout | None = None,
-                 reference: np.ndarray | None = None):
+    def __init__(self, estimator: Estimator, threshold: float, max_jump: float, layout: PadLayout | None = None):
         self.estimator, self.threshold, self.max_jump, self.layout = estimator, threshold, max_jump, layout
-        self.reference = None if reference is None else np.asarray(reference, dtype=float)
         self.frames: deque[tuple[np.ndarray, np.ndarray | None]] = deque(maxlen=SLIP_WINDOW)  # (tactile, wrench)
         self.last: tuple[float, np.ndarray] | None = None  # (time, z_p_G) of the last trusted window
         self.largest = 0.0
@@ -79,8 +73,4 @@ class SlipWatch:
             return None
         angle = float(np.arccos(np.clip(again.z_p_G @ last[1], -1.0, 1.0)))
         self.largest = max(self.largest, angle)
-        if angle <= self.threshold:
-            return None
-        if self.reference is not None and np.arccos(np.clip(again.z_p_G @ self.reference, -1.0, 1.0)) <= self.threshold:
-            return None  # back where the alignment put it
-        return angle
+        return angle if angle > self.threshold else None
