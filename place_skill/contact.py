@@ -18,12 +18,8 @@ Per frame the :class:`ContactDetector` reports :class:`Evidence`:
   wanders in free air needs a larger step than a clean one.
 * **stall**: the descent lags behind its command by more than ``stall_error`` m.
 * **overload**: the load changed by more than ``force_limit`` N: stop, whatever else is seen.
-* **slip**: both pads' readings fell by more than ``slip_fraction`` of their free-air values for
-  two frames while no force says "table": the grip is lost and the object slides out of the grasp.
-  Both, because a parallel grasp's pads share one grip force, so losing it unloads both; one pad
-  alone falling is the misaligned realistic pads seeing the object creep in the grasp (measured:
-  a cylinder turning 0.36 deg in the hand over 1 s of descent lowered one pad's reading by 31 %
-  and the other's by 20 %; docs/safety.md).
+* **slip**: a pad's reading fell by more than ``slip_fraction`` of its free-air value for two
+  frames while no force says "table": the object slides out of the grasp.
 
 The rule (``place_skill.behaviours.descent``): the descent stops at the *first* frame of force
 evidence (without F/T: of touch evidence), which keeps the table force low (at 3 cm/s it builds
@@ -149,7 +145,7 @@ class ContactDetector:
         self._recent = [*self._recent[-(c.agreement_frames - 1):], np.maximum(self.last_z, 0.0)]
         touch = bool(np.max(self._recent, axis=0).sum() >= 2 * c.threshold)
         force = bool(self.has_force and dF is not None and dF < -c.force)
-        falling = bool(np.all(self.last_change < -c.slip_fraction * np.maximum(self.reference, c.sigma_floor)))
+        falling = bool(np.any(self.last_change < -c.slip_fraction * np.maximum(self.reference, c.sigma_floor)))
         self._slips = self._slips + 1 if (falling and not force) else 0
         if not self.frozen and c.drift_time_constant > 0 and not np.any(moved) and not force:
             a = 1.0 - np.exp(-dt / c.drift_time_constant)

@@ -471,24 +471,3 @@ def test_the_re_estimate_after_the_release_is_judged_by_its_axis(monkeypatch, tu
     else:
         assert status is Status.SUCCESS, error()
         assert result().stay_tilt < 0.1
-
-
-def test_one_pad_fading_is_not_a_slip_both_pads_fading_is():
-    """Losing the grip unloads both pads (they share one grip force); one pad alone falling is the
-    object creeping against a misaligned pad, which the realistic pads show (docs/safety.md)."""
-    from place_skill.contact import ContactConfig, ContactDetector
-
-    rng = np.random.default_rng(0)
-    base = np.clip(line_image(0.3), 0, 1)
-
-    def run(scale):
-        det = ContactDetector(ContactConfig(calibration_samples=10, drift_time_constant=0.0), has_force=True)
-        t, evs = 0.0, []
-        for i in range(20):
-            img = base * (scale if i >= 12 else np.ones((2, 1, 1)))
-            evs.append(det.update(np.clip(img + 1e-4 * rng.standard_normal(img.shape), 0, 1), t, load=1.0))
-            t += 0.01
-        return evs
-
-    assert not any(e.slip for e in run(np.array([0.3, 1.0])[:, None, None]))
-    assert any(e.slip for e in run(np.array([0.3, 0.3])[:, None, None]))
