@@ -55,14 +55,18 @@ lint: setup
 bench: setup
 	for b in bench/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
-# regenerate the shipped models and Table I from scratch (~5 min on 2 cores): 4,800 hand-overs with
-# domain-randomised pads around the calibrated Myrmex model, the three variants with augmentation.
+# regenerate the shipped models and Table I from scratch (~13 min on 2 cores for TIAGo): 14,400
+# hand-overs (Panda: 4,800) with domain-randomised pads around the calibrated Myrmex model, the
+# three variants with augmentation. 14,400 rather than 4,800 for TIAGo: the tactile network's
+# error on a common held-out set fell from 0.101 to 0.071 rad and placing on the training objects
+# rose from 80 to 90 % (docs/results.md).
 # ROBOT=panda writes Panda's models to estimators/models/panda (its profile's `models: panda`).
 ROBOT ?= tiago
+SAMPLES ?= $(if $(filter tiago,$(ROBOT)),14400,4800)
 MODELS ?= $(if $(filter tiago,$(ROBOT)),estimators/models,estimators/models/$(ROBOT))
 PLOTS ?= $(if $(filter tiago,$(ROBOT)),docs,$(OUT)/plots_$(ROBOT))
 models: setup
-	$(BIN)/place-by-touch collect --robot $(ROBOT) --objects cylinder,cuboid --samples 4800 --workers 2 --seed 0 --out $(OUT)/train_$(ROBOT).npz
+	$(BIN)/place-by-touch collect --robot $(ROBOT) --objects cylinder,cuboid --samples $(SAMPLES) --workers 2 --seed 0 --out $(OUT)/train_$(ROBOT).npz
 	$(BIN)/place-by-touch train --data $(OUT)/train_$(ROBOT).npz --variant all --epochs 40 --seed 0 --out $(MODELS) --plots $(PLOTS) --table docs/table1_$(ROBOT).md --force
 	$(if $(filter tiago,$(ROBOT)),$(BIN)/python tests/data/make_recorded_samples.py $(OUT)/train_$(ROBOT).npz $(MODELS))
 
