@@ -56,13 +56,13 @@ bench: setup
 	for b in bench/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
 # regenerate the shipped models and Table I from scratch (~13 min on 2 cores for TIAGo): 14,400
-# hand-overs (Panda: 4,800) with domain-randomised pads around the calibrated Myrmex model, the
-# three variants with augmentation. 14,400 rather than 4,800 for TIAGo: the tactile network's
-# error on a common held-out set fell from 0.101 to 0.071 rad and placing on the training objects
-# rose from 80 to 90 % (docs/results.md).
+# hand-overs with domain-randomised pads around the calibrated Myrmex model, the three variants
+# with augmentation. 14,400 rather than the earlier 4,800: the tactile network's error on a common
+# held-out set fell from 0.101 to 0.071 rad and placing on the training objects rose from 80 to
+# 90 % on TIAGo, 85 to 87.5 % on Panda (docs/results.md).
 # ROBOT=panda writes Panda's models to estimators/models/panda (its profile's `models: panda`).
 ROBOT ?= tiago
-SAMPLES ?= $(if $(filter tiago,$(ROBOT)),14400,4800)
+SAMPLES ?= 14400
 MODELS ?= $(if $(filter tiago,$(ROBOT)),estimators/models,estimators/models/$(ROBOT))
 PLOTS ?= $(if $(filter tiago,$(ROBOT)),docs,$(OUT)/plots_$(ROBOT))
 models: setup
