@@ -55,7 +55,7 @@ lint: setup
 bench: setup
 	for b in bench/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
-# regenerate the shipped models and Table I from scratch (~13 min on 2 cores for TIAGo): 14,400
+# regenerate the shipped models and Table I from scratch (~15 min on 2 cores for TIAGo): 14,400
 # hand-overs with domain-randomised pads around the calibrated Myrmex model, the three variants
 # with augmentation. 14,400 rather than the earlier 4,800: the tactile network's error on a common
 # held-out set fell from 0.101 to 0.071 rad and placing on the training objects rose from 80 to
