@@ -14,7 +14,8 @@ from typing import Literal
 import numpy as np
 
 from motion import ik
-from motion.errors import IKNotConvergedError, InfeasibleTargetError, LimitsViolatedError
+from motion.descent import DOWN, line_reach
+from motion.errors import IKNotConvergedError, InfeasibleTargetError, LimitsViolatedError, MotionError, ParameterisationError
 from motion.kinematics import RobotModel
 from motion.rotation import Z, axis_angle, corrective_rotation, rotation_to_axis_angle, slerp
 from motion.trajectory import JointTrajectory, time_parameterise
@@ -54,6 +55,15 @@ class AlignmentOptions:
     # (path="joint_line") or, with this flag, when no kept-in-place path exists.
     joint_line_fallback: bool = False
     yaw_fallbacks: tuple[float, ...] = tuple(np.radians([30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180]))
+    # On an arm without a lift joint the descent after the alignment is a Cartesian line whose reach
+    # depends on the posture the IK picked: with ``descent_reach`` > 0 (m) the planner prefers a
+    # goal from which a straight descent of that length is reachable, trying up to
+    # ``reach_candidates`` goals (at most ``reach_per_yaw`` distinct IK solutions per yaw); if none
+    # reaches that far, the one reaching furthest. Robots with a lift joint descend on it: not checked.
+    descent_reach: float = 0.0
+    reach_candidates: int = 6
+    reach_per_yaw: int = 1
+    reach_step: float = 0.04  # m between the reach check's waypoints (the descent itself uses 1 cm)
     velocity_scale: float | None = None  # default: the model's (tiago_limits.yaml)
     acceleration_scale: float = 1.0
     dt: float = 0.001
@@ -117,6 +127,16 @@ def kept_in_place_path(
     raise IKNotConvergedError("kept-in-place path not found (forward, fine and backward chains)", min(e.best_error for e in errors))
 
 
+def _distinct_goals(multi: ik.MultiSeedResult, min_distance: float = 0.1) -> list[ik.IKResult]:
+    """The converged IK solutions, best first, without near-duplicates (no joint more than
+    ``min_distance`` rad or m from an earlier one's)."""
+    out = [multi.best]
+    for r in multi.converged:
+        if all(np.abs(r.q - o.q).max() > min_distance for o in out):
+            out.append(r)
+    return out
+
+
 def plan_alignment(
     model: RobotModel,
     q_current: np.ndarray,
@@ -139,47 +159,80 @@ def plan_alignment(
     d = float(np.linalg.norm(p - model.wrist_pose(q_current)[:3, 3]))
     check_object_below_wrist(R_target, options.min_drop, d)
     seeds = ik.default_seeds(model, q_current, options.n_seeds, placing_configurations)
-    first_error: IKNotConvergedError | None = None
 
     def total_turn(yaw: float) -> float:
         return rotation_to_axis_angle(R_WG.T @ axis_angle(Z, yaw) @ R_target)[1]
 
     # the paper's minimal rotation first, then the other yaws by how far the gripper has to turn;
-    # a yaw counts only if both the goal IK and a kept-in-place path to it exist
-    wps = None
+    # a goal counts only if its IK, a kept-in-place path to it and a timing within the limits exist
     kind: PathKind = options.path
     yaws = (0.0, *sorted(options.yaw_fallbacks, key=total_turn))
     lockings = (True,) if options.lock_lift else ((True, False) if model.lift_index is not None else (False,))
-    attempts = [(locked, y) for locked in lockings for y in yaws]
-    for locked, yaw in attempts:
-        R_try = axis_angle(Z, yaw) @ R_target
-        try:
-            multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options(model.lift_index, locked))
-            if kind == "kept_in_place":
-                wps = kept_in_place_path(model, q_current, R_try, multi.best.q, options, locked)
-            else:
-                wps = np.linspace(q_current, multi.best.q, 10)  # the paper's straight joint path
-        except IKNotConvergedError as exc:
-            first_error = first_error or exc
-            continue
-        R_target, R_GG = R_try, R_WG.T @ R_try
-        _, angle = rotation_to_axis_angle(R_GG)
-        break
-    if wps is None:
-        if options.joint_line_fallback and kind == "kept_in_place":
-            multi = ik.solve_multi_seed(model, q_current, R_target, p, seeds, options.ik_options(model.lift_index))
-            wps, kind = np.linspace(q_current, multi.best.q, 10), "joint_line"
-        else:
-            raise IKNotConvergedError(
-                f"no IK solution and kept-in-place path for the corrective rotation ({np.degrees(angle):.0f} deg)"
-                " at any yaw about the table normal",
-                first_error.best_error,
-            )
-    q_goal = wps[-1]
+    check_reach = options.descent_reach > 0 and model.lift_index is None
     vs = model.velocity_scale if options.velocity_scale is None else options.velocity_scale
     limits = model.limits.scaled(vs, options.acceleration_scale)
-    traj = time_parameterise(wps, limits, dt=options.dt)
-    return AlignmentPlan(R_GG, angle, q_goal, wps, traj, kind, len(multi.converged))
+    errors: list[MotionError] = []
+
+    def goals():
+        """(descent reach, waypoints, R_target, IK result) per goal, in the search order."""
+        for locked, yaw in ((lk, y) for lk in lockings for y in yaws):
+            R_try = axis_angle(Z, yaw) @ R_target
+            try:
+                multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options(model.lift_index, locked))
+            except IKNotConvergedError as exc:
+                errors.append(exc)
+                continue
+            for goal in (_distinct_goals(multi)[: options.reach_per_yaw] if check_reach else (multi.best,)):
+                try:
+                    if kind == "kept_in_place":
+                        path = kept_in_place_path(model, q_current, R_try, goal.q, options, locked)
+                    else:
+                        path = np.linspace(q_current, goal.q, 10)  # the paper's straight joint path
+                except IKNotConvergedError as exc:
+                    errors.append(exc)
+                    continue
+                reach = line_reach(model, path[-1], DOWN, options.descent_reach, options.reach_step) if check_reach else 0.0
+                yield reach, path, R_try, multi
+
+    def reaches(c) -> bool:
+        return not check_reach or c[0] >= options.descent_reach - 1e-9
+
+    search, found, pulled, exhausted = goals(), [], 0, False
+    while True:
+        # pull goals until one reaches far enough (or the preference's budget is spent)
+        if not exhausted and (not found or (not any(map(reaches, found)) and pulled < options.reach_candidates)):
+            c = next(search, None)
+            exhausted = c is None
+            if c is not None:
+                found.append(c)
+                pulled += 1
+            continue
+        if not found:
+            break
+        pick = next((c for c in found if reaches(c)), None) or max(found, key=lambda c: c[0])
+        try:
+            traj = time_parameterise(pick[1], limits, dt=options.dt)
+        except (LimitsViolatedError, ParameterisationError) as exc:  # e.g. the spline overshoots a limit
+            errors.append(exc)
+            found.remove(pick)
+            continue
+        _, wps, R_try, multi = pick
+        R_GG = R_WG.T @ R_try
+        _, angle = rotation_to_axis_angle(R_GG)
+        return AlignmentPlan(R_GG, angle, wps[-1], wps, traj, kind, len(multi.converged))
+    timing = [e for e in errors if not isinstance(e, IKNotConvergedError)]
+    if options.joint_line_fallback and kind == "kept_in_place":
+        multi = ik.solve_multi_seed(model, q_current, R_target, p, seeds, options.ik_options(model.lift_index))
+        wps = np.linspace(q_current, multi.best.q, 10)
+        traj = time_parameterise(wps, limits, dt=options.dt)
+        return AlignmentPlan(R_GG, angle, wps[-1], wps, traj, "joint_line", len(multi.converged))
+    if timing:
+        raise timing[0]
+    raise IKNotConvergedError(
+        f"no IK solution and kept-in-place path for the corrective rotation ({np.degrees(angle):.0f} deg)"
+        " at any yaw about the table normal",
+        min(e.best_error for e in errors),
+    )
 
 
 def tcp_drift(model: RobotModel, trajectory: JointTrajectory, stride: int = 10) -> float:

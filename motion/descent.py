@@ -53,6 +53,59 @@ def retreat_plan(model: RobotModel, q_current: np.ndarray, distance: float, spee
     return vertical_move(model, q_current, distance, speed, dt)
 
 
+MAX_JOINT_STEP = 0.25  # rad (or m) any joint may move between two Cartesian waypoints up to 1 cm apart (more for longer steps, in proportion)
+
+
+def line_waypoints(
+    model: RobotModel,
+    q_current: np.ndarray,
+    direction_W: np.ndarray,
+    distance: float,
+    step: float = 0.01,
+    lock_lift: bool = True,
+    partial: bool = False,
+) -> np.ndarray:
+    """IK waypoints (M, nq) moving G along ``direction_W`` by ``distance`` m every ``step`` m with its
+    orientation kept. A waypoint counts as out of reach when its IK does not converge or when it
+    jumps to another branch of the arm's self-motion (a joint moving more than ``MAX_JOINT_STEP``
+    between waypoints up to 1 cm apart: between such waypoints the TCP would leave the line). Raises
+    IKNotConvergedError for an unreachable waypoint (``partial``: only for the first one; otherwise
+    the line ends at the last reachable waypoint)."""
+    q = np.asarray(q_current, dtype=float)
+    if distance <= 0:
+        raise ValueError("distance must be positive")
+    T0 = model.tcp_pose(q)
+    u = np.asarray(direction_W, dtype=float)
+    u = u / np.linalg.norm(u)
+    n = max(2, int(np.ceil(distance / step)))
+    max_jump = MAX_JOINT_STEP * max(1.0, (distance / n) / 0.01)
+    wps = [q]
+    locked = (model.lift_index,) if lock_lift and model.lift_index is not None else ()
+    opts = ik.IKOptions(locked=locked)
+    for k in range(1, n + 1):
+        p = T0[:3, 3] + u * (distance * k / n)
+        r = ik.solve(model, wps[-1], T0[:3, :3], p, wps[-1], opts)
+        jump = float(np.abs(r.q - wps[-1]).max())
+        if not r.converged(opts) or jump > max_jump:
+            if partial and k > 1:
+                break
+            why = "did not converge" if not r.converged(opts) else f"jumps {jump:.2f} rad to another arm branch"
+            raise IKNotConvergedError(f"Cartesian line: waypoint {k}/{n} {why}", r.error)
+        wps.append(r.q)
+    return np.array(wps)
+
+
+def line_reach(model: RobotModel, q_current: np.ndarray, direction_W: np.ndarray, distance: float, step: float = 0.01) -> float:
+    """How far (m, at most ``distance``) G can move along ``direction_W`` from ``q_current`` on a
+    straight line with its orientation kept (0 when not even the first waypoint is reachable)."""
+    try:
+        wps = line_waypoints(model, q_current, direction_W, distance, step, partial=True)
+    except IKNotConvergedError:
+        return 0.0
+    n = max(2, int(np.ceil(distance / step)))
+    return distance * (len(wps) - 1) / n
+
+
 def cartesian_line(
     model: RobotModel,
     q_current: np.ndarray,
@@ -64,27 +117,9 @@ def cartesian_line(
     lock_lift: bool = True,
     partial: bool = False,
 ) -> JointTrajectory:
-    """Move G along ``direction_W`` by ``distance`` m keeping its orientation, via IK waypoints every
-    ``step`` m, timed by TOPP-RA with the velocity limit chosen so the TCP speed stays <= speed.
-    Raises IKNotConvergedError when a waypoint is out of reach (``partial``: only when the first
-    one is; otherwise the line ends at the last reachable waypoint)."""
-    q = np.asarray(q_current, dtype=float)
-    if distance <= 0:
-        raise ValueError("distance must be positive")
-    T0 = model.tcp_pose(q)
-    u = np.asarray(direction_W, dtype=float)
-    u = u / np.linalg.norm(u)
+    """Move G along ``direction_W`` by ``distance`` m keeping its orientation (waypoints:
+    :func:`line_waypoints`), timed by TOPP-RA with the velocity limit chosen so the TCP speed stays
+    <= speed. Raises IKNotConvergedError as :func:`line_waypoints` does."""
+    wps = line_waypoints(model, q_current, direction_W, distance, step, lock_lift, partial)
     n = max(2, int(np.ceil(distance / step)))
-    lim = model.limits
-    wps = [q]
-    locked = (model.lift_index,) if lock_lift and model.lift_index is not None else ()
-    opts = ik.IKOptions(locked=locked)
-    for k in range(1, n + 1):
-        p = T0[:3, 3] + u * (distance * k / n)
-        r = ik.solve(model, wps[-1], T0[:3, :3], p, wps[-1], opts)
-        if not r.converged(opts):
-            if partial and k > 1:
-                break
-            raise IKNotConvergedError(f"Cartesian line: waypoint {k}/{n}", r.error)
-        wps.append(r.q)
-    return paced(np.array(wps), lim, distance / n, speed, dt)
+    return paced(wps, model.limits, distance / n, speed, dt)

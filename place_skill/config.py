@@ -32,6 +32,9 @@ class PlaceConfig:
     path: str = "kept_in_place"  # kept_in_place | joint_line
     alignment_tolerance: float = 0.03  # rad between the commanded and reached placing normal
     settle_time: float = 0.3  # s to hold still after the alignment
+    # m of straight descent an arm without a lift joint should reach from the aligned posture: the
+    # planner prefers such a posture (fewer descents ended by the arm's reach; 0 = not checked)
+    descent_reach: float = 0.2
     slip_threshold: float = 0.2  # rad the re-estimated placing normal may move during the alignment or the descent
     # descent and contact
     contact_threshold: float = 4.0  # free-air standard deviations each pad's reading must move at a contact
@@ -91,6 +94,7 @@ class PlaceConfig:
 RANGES: dict[str, tuple] = {
     "sensor_wait": (0.0, 10.0, "float"), "frozen_time": (0.01, 10.0, "float"), "estimate_window": (0.0, 2.0, "float"),
     "estimate_max_jump": (1e-3, 1.0, "float"), "alignment_tolerance": (1e-3, 0.5, "float"), "settle_time": (0.0, 5.0, "float"),
+    "descent_reach": (0.0, 0.6, "float"),
     "slip_threshold": (0.01, 1.5, "float"), "contact_threshold": (1.0, 100.0, "float"), "contact_force": (0.05, 20.0, "float"),
 "contact_calibration_samples": (1, 500, "int"),
     "descent_speed": (1e-3, CARTESIAN_SPEED_LIMIT, "float"), "max_travel": (1e-3, 0.6, "float"),

@@ -25,7 +25,7 @@ OUTPUTS = ("estimate", "observation", "correction", "contact", "result", "error"
 # phase -> (keys read, keys written); each behaviour registers exactly these
 PORTS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "estimate": (PARAMETERS, ("estimate", "observation", "correction", "contact", "result", "error")),
-    "align": (("estimate",), ("correction", "result", "error")),
+    "align": (("estimate", "max_travel"), ("correction", "result", "error")),
     "lower": (("contact_threshold", "descent_speed", "max_travel", "estimate"), ("contact", "result", "error")),
     "verify": (("verify_contact", "contact_threshold", "descent_speed", "max_travel", "estimate", "contact"),
                ("contact", "correction", "result", "error")),

@@ -195,3 +195,45 @@ def test_an_arm_descent_ends_where_the_arm_stops_reaching_and_a_retreat_does_not
     assert 0.05 < z0 - z1 < 2.0
     with pytest.raises(IKNotConvergedError):
         retreat_plan(panda, q, 2.0, 0.05)
+
+
+def test_an_arm_descent_stops_before_a_jump_to_another_arm_branch():
+    """Measured on a Panda evaluation trial: 1 cm further down the IK converged only on another
+    branch (joint 1 moved 0.55 rad), and the spline through that waypoint broke joint 6's limit."""
+    from motion.descent import MAX_JOINT_STEP, line_waypoints
+    from place_skill.robot_profile import load_robot_profile
+
+    panda = load_robot_profile("panda").kinematics()
+    q = np.array([0.1172, -0.0305, -0.117, -2.709, -0.4296, 3.5929, -2.1187])
+    wps = line_waypoints(panda, q, np.array([0.0, 0.0, -1.0]), 0.10, partial=True)
+    assert 2 <= len(wps) - 1 < 10 and np.abs(np.diff(wps, axis=0)).max() <= MAX_JOINT_STEP
+    descent_plan(panda, q, 0.10, 0.05).check_limits(panda.limits)  # the line ends in reach, within limits
+    with pytest.raises(IKNotConvergedError, match="another arm branch|did not converge"):
+        line_waypoints(panda, wps[-1], np.array([0.0, 0.0, -1.0]), 0.02)
+
+
+def test_on_an_arm_the_alignment_prefers_a_posture_from_which_the_descent_reaches():
+    from motion.descent import DOWN, line_reach
+    from place_skill.robot_profile import load_robot_profile
+    from sim_harness.scenario import evaluation_arm_poses
+
+    profile = load_robot_profile("panda")
+    panda = profile.kinematics()
+    poses = [np.array(p.q) for p in evaluation_arm_poses(profile)]
+    rng = np.random.default_rng(3)
+    reach, better, worse, n = 0.2, 0, 0, 0
+    while n < 12:
+        q = poses[n % len(poses)]
+        R_WG = panda.tcp_pose(q)[:3, :3]
+        zp = axis_angle(rng.normal(size=3), np.radians(rng.uniform(0, 80))) @ (R_WG.T @ Z)
+        try:
+            plain = plan_alignment(panda, q, zp)
+        except (IKNotConvergedError, InfeasibleTargetError):
+            continue
+        n += 1
+        pref = plan_alignment(panda, q, zp, AlignmentOptions(descent_reach=reach))
+        assert np.allclose(panda.tcp_pose(pref.q_goal)[:3, :3] @ zp, Z, atol=2e-3)  # still upright
+        a, b = line_reach(panda, plain.q_goal, DOWN, reach), line_reach(panda, pref.q_goal, DOWN, reach)
+        better += b > a + 1e-9
+        worse += b < a - 0.04  # the planner checks at 4 cm steps
+    assert better >= 1 and worse == 0

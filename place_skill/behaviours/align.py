@@ -65,8 +65,12 @@ class AlignObject(PhaseBehaviour):
         self._estimator = est = self.trusted_estimator()
         self._needs_mocap = bool(est is not None and est.needs_mocap)
         self._future = self.executor.submit(
-            plan_alignment, self.robot.kinematics, q, e.z_p_G, AlignmentOptions(path=self.config.path), self.placing_configurations
+            plan_alignment, self.robot.kinematics, q, e.z_p_G, self._options(), self.placing_configurations
         )
+
+    def _options(self) -> AlignmentOptions:
+        reach = min(self.config.descent_reach, float(self.param("max_travel")))
+        return AlignmentOptions(path=self.config.path, descent_reach=reach)
 
     def _watch(self) -> Status | None:
         """Validate the streams while moving; stop on a collision force."""
