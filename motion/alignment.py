@@ -15,7 +15,13 @@ import numpy as np
 
 from motion import ik
 from motion.descent import DOWN, line_reach
-from motion.errors import IKNotConvergedError, InfeasibleTargetError, LimitsViolatedError, MotionError, ParameterisationError
+from motion.errors import (
+    IKNotConvergedError,
+    InfeasibleTargetError,
+    LimitsViolatedError,
+    MotionError,
+    ParameterisationError,
+)
 from motion.kinematics import RobotModel
 from motion.rotation import Z, axis_angle, corrective_rotation, rotation_to_axis_angle, slerp
 from motion.trajectory import JointTrajectory, time_parameterise
