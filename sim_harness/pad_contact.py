@@ -160,7 +160,8 @@ class WinklerContact(_RayModel):
                 continue
             gap, edge = snap.hits(*self._rays(snap, i, self._tilts[i]))
             stiff = np.full(len(gap), k_ray)
-            if mat is not None and mat.edge_gain > 0:
-                stiff = stiff * (1.0 + mat.edge_gain * np.exp(-np.where(np.isfinite(edge), edge, np.inf) / mat.edge_length))
+            if mat is not None and mat.edge_gain > 0:  # only hit rays have a finite edge distance
+                near = np.flatnonzero(np.isfinite(edge))
+                stiff[near] = k_ray * (1.0 + mat.edge_gain * np.exp(-edge[near] / mat.edge_length))
             out[i] = self._per_taxel(winkler_forces(gap, stiff, float(loads[i]))).sum(axis=2)
         return out

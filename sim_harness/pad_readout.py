@@ -50,12 +50,18 @@ def _gauss_kernel(sigma: float) -> np.ndarray:
 
 
 def spread(img: np.ndarray, kernel: np.ndarray) -> np.ndarray:
-    """Separable convolution over the last two axes with zero padding."""
+    """Separable convolution over the last two axes with zero padding (terms summed in kernel order)."""
     r = len(kernel) // 2
-    p = np.pad(img, ((0, 0), (r, r), (r, r)))
-    h, w = img.shape[-2:]
-    tmp = sum(kernel[i] * p[:, :, i : i + w] for i in range(len(kernel)))
-    return sum(kernel[i] * tmp[:, i : i + h, :] for i in range(len(kernel)))
+    n, h, w = img.shape
+    p = np.zeros((n, h + 2 * r, w + 2 * r))
+    p[:, r : r + h, r : r + w] = img
+    tmp = kernel[0] * p[:, :, 0:w]
+    for i in range(1, len(kernel)):
+        tmp += kernel[i] * p[:, :, i : i + w]
+    out = kernel[0] * tmp[:, 0:h, :]
+    for i in range(1, len(kernel)):
+        out += kernel[i] * tmp[:, i : i + h, :]
+    return out
 
 
 class Readout:
