@@ -237,3 +237,24 @@ def test_on_an_arm_the_alignment_prefers_a_posture_from_which_the_descent_reache
         better += b > a + 1e-9
         worse += b < a - 0.04  # the planner checks at 4 cm steps
     assert better >= 1 and worse == 0
+
+
+def test_a_goal_whose_timing_breaks_a_limit_gives_way_to_the_next(model, arm_poses, monkeypatch):
+    import motion.alignment as al
+
+    q = arm_poses[0]
+    zp = axis_angle([1.0, 0.0, 0.0], 0.4) @ (model.tcp_pose(q)[:3, :3].T @ Z)
+    real, calls = al.time_parameterise, []
+
+    def first_fails(wps, limits, dt=0.001):
+        calls.append(np.asarray(wps)[-1])
+        if len(calls) == 1:
+            raise LimitsViolatedError("trajectory exceeds the position limit of a joint (spline overshoot)")
+        return real(wps, limits, dt=dt)
+
+    monkeypatch.setattr(al, "time_parameterise", first_fails)
+    plan = plan_alignment(model, q, zp)
+    assert len(calls) == 2 and np.allclose(model.tcp_pose(plan.q_goal)[:3, :3] @ zp, Z, atol=2e-3)
+    monkeypatch.setattr(al, "time_parameterise", lambda *a, **k: (_ for _ in ()).throw(LimitsViolatedError("always")))
+    with pytest.raises(LimitsViolatedError, match="always"):
+        plan_alignment(model, q, zp)
