@@ -242,7 +242,7 @@ def test_on_an_arm_the_alignment_prefers_a_posture_from_which_the_descent_reache
 def test_a_goal_whose_timing_breaks_a_limit_gives_way_to_the_next(model, arm_poses, monkeypatch):
     import motion.alignment as al
 
-    q = arm_poses[0]
+    q = np.array(arm_poses[0].q)
     zp = axis_angle([1.0, 0.0, 0.0], 0.4) @ (model.tcp_pose(q)[:3, :3].T @ Z)
     real, calls = al.time_parameterise, []
 
