@@ -54,6 +54,7 @@ def retreat_plan(model: RobotModel, q_current: np.ndarray, distance: float, spee
 
 
 MAX_JOINT_STEP = 0.25  # rad (or m) any joint may move between two Cartesian waypoints up to 1 cm apart (more for longer steps, in proportion)
+JUMP_RATIO = 3.0  # ... unless the previous step moved at least 1/JUMP_RATIO of it (a smooth speed-up near a singularity)
 
 
 def line_waypoints(
@@ -68,7 +69,9 @@ def line_waypoints(
     """IK waypoints (M, nq) moving G along ``direction_W`` by ``distance`` m every ``step`` m with its
     orientation kept. A waypoint counts as out of reach when its IK does not converge or when it
     jumps to another branch of the arm's self-motion (a joint moving more than ``MAX_JOINT_STEP``
-    between waypoints up to 1 cm apart: between such waypoints the TCP would leave the line). Raises
+    between waypoints up to 1 cm apart and more than ``JUMP_RATIO`` times the previous step's
+    largest change: between such waypoints the TCP would leave the line; near a singularity the
+    joints speed up smoothly, which is no jump). Raises
     IKNotConvergedError for an unreachable waypoint (``partial``: only for the first one; otherwise
     the line ends at the last reachable waypoint)."""
     q = np.asarray(q_current, dtype=float)
@@ -86,7 +89,8 @@ def line_waypoints(
         p = T0[:3, 3] + u * (distance * k / n)
         r = ik.solve(model, wps[-1], T0[:3, :3], p, wps[-1], opts)
         jump = float(np.abs(r.q - wps[-1]).max())
-        if not r.converged(opts) or jump > max_jump:
+        before = float(np.abs(wps[-1] - wps[-2]).max()) if len(wps) > 1 else 0.0
+        if not r.converged(opts) or (jump > max_jump and jump > JUMP_RATIO * before):
             if partial and k > 1:
                 break
             why = "did not converge" if not r.converged(opts) else f"jumps {jump:.2f} rad to another arm branch"
