@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from motion import ik
-from motion.errors import IKNotConvergedError
+from motion.errors import IKNotConvergedError, LimitsViolatedError
 from motion.kinematics import RobotModel
 from motion.trajectory import JointTrajectory, paced, trapezoid
 
@@ -123,7 +123,16 @@ def cartesian_line(
 ) -> JointTrajectory:
     """Move G along ``direction_W`` by ``distance`` m keeping its orientation (waypoints:
     :func:`line_waypoints`), timed by TOPP-RA with the velocity limit chosen so the TCP speed stays
-    <= speed. Raises IKNotConvergedError as :func:`line_waypoints` does."""
+    <= speed. Raises IKNotConvergedError as :func:`line_waypoints` does. A ``partial`` line whose
+    timing breaks a joint limit (the spline through a near-singular stretch overshoots) ends before
+    its largest joint step instead; a full line raises LimitsViolatedError."""
     wps = line_waypoints(model, q_current, direction_W, distance, step, lock_lift, partial)
     n = max(2, int(np.ceil(distance / step)))
-    return paced(wps, model.limits, distance / n, speed, dt)
+    while True:
+        try:
+            return paced(wps, model.limits, distance / n, speed, dt)
+        except LimitsViolatedError:
+            if not partial or len(wps) <= 2:
+                raise
+            k = int(np.argmax(np.abs(np.diff(wps, axis=0)).max(axis=1)))  # the step wps[k] -> wps[k + 1]
+            wps = wps[: max(k + 1, 2)]
