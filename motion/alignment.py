@@ -64,11 +64,11 @@ class AlignmentOptions:
     # On an arm without a lift joint the descent after the alignment is a Cartesian line whose reach
     # depends on the posture the IK picked: with ``descent_reach`` > 0 (m) the planner prefers a
     # goal from which a straight descent of that length is reachable, trying up to
-    # ``reach_candidates`` goals (at most ``reach_per_yaw`` distinct IK solutions per yaw); if none
-    # reaches that far, the one reaching furthest. Robots with a lift joint descend on it: not checked.
+    # ``reach_candidates`` goals (the best IK solution of each yaw; a second distinct solution per
+    # yaw was measured not to help); if none reaches that far, the one reaching furthest. Robots with
+    # a lift joint descend on it: not checked.
     descent_reach: float = 0.0
     reach_candidates: int = 6
-    reach_per_yaw: int = 1
     reach_step: float = 0.04  # m between the reach check's waypoints (the descent itself uses 1 cm)
     velocity_scale: float | None = None  # default: the model's (tiago_limits.yaml)
     acceleration_scale: float = 1.0
@@ -133,16 +133,6 @@ def kept_in_place_path(
     raise IKNotConvergedError("kept-in-place path not found (forward, fine and backward chains)", min(e.best_error for e in errors))
 
 
-def _distinct_goals(multi: ik.MultiSeedResult, min_distance: float = 0.1) -> list[ik.IKResult]:
-    """The converged IK solutions, best first, without near-duplicates (no joint more than
-    ``min_distance`` rad or m from an earlier one's)."""
-    out = [multi.best]
-    for r in multi.converged:
-        if all(np.abs(r.q - o.q).max() > min_distance for o in out):
-            out.append(r)
-    return out
-
-
 def plan_alignment(
     model: RobotModel,
     q_current: np.ndarray,
@@ -185,20 +175,15 @@ def plan_alignment(
             R_try = axis_angle(Z, yaw) @ R_target
             try:
                 multi = ik.solve_multi_seed(model, q_current, R_try, p, seeds, options.ik_options(model.lift_index, locked))
+                if kind == "kept_in_place":
+                    path = kept_in_place_path(model, q_current, R_try, multi.best.q, options, locked)
+                else:
+                    path = np.linspace(q_current, multi.best.q, 10)  # the paper's straight joint path
             except IKNotConvergedError as exc:
                 errors.append(exc)
                 continue
-            for goal in (_distinct_goals(multi)[: options.reach_per_yaw] if check_reach else (multi.best,)):
-                try:
-                    if kind == "kept_in_place":
-                        path = kept_in_place_path(model, q_current, R_try, goal.q, options, locked)
-                    else:
-                        path = np.linspace(q_current, goal.q, 10)  # the paper's straight joint path
-                except IKNotConvergedError as exc:
-                    errors.append(exc)
-                    continue
-                reach = line_reach(model, path[-1], DOWN, options.descent_reach, options.reach_step) if check_reach else 0.0
-                yield reach, path, R_try, multi
+            reach = line_reach(model, path[-1], DOWN, options.descent_reach, options.reach_step) if check_reach else 0.0
+            yield reach, path, R_try, multi
 
     def reaches(c) -> bool:
         return not check_reach or c[0] >= options.descent_reach - 1e-9
@@ -226,13 +211,12 @@ def plan_alignment(
         R_GG = R_WG.T @ R_try
         _, angle = rotation_to_axis_angle(R_GG)
         return AlignmentPlan(R_GG, angle, wps[-1], wps, traj, kind, len(multi.converged))
-    timing = [e for e in errors if not isinstance(e, IKNotConvergedError)]
     if options.joint_line_fallback and kind == "kept_in_place":
         multi = ik.solve_multi_seed(model, q_current, R_target, p, seeds, options.ik_options(model.lift_index))
         wps = np.linspace(q_current, multi.best.q, 10)
         traj = time_parameterise(wps, limits, dt=options.dt)
         return AlignmentPlan(R_GG, angle, wps[-1], wps, traj, "joint_line", len(multi.converged))
-    if timing:
+    if timing := [e for e in errors if not isinstance(e, IKNotConvergedError)]:
         raise timing[0]
     raise IKNotConvergedError(
         f"no IK solution and kept-in-place path for the corrective rotation ({np.degrees(angle):.0f} deg)"

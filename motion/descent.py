@@ -53,8 +53,14 @@ def retreat_plan(model: RobotModel, q_current: np.ndarray, distance: float, spee
     return vertical_move(model, q_current, distance, speed, dt)
 
 
-MAX_JOINT_STEP = 0.25  # rad (or m) any joint may move between two Cartesian waypoints up to 1 cm apart (more for longer steps, in proportion)
+MAX_JOINT_STEP = 0.25  # rad (or m) any joint may move between two Cartesian waypoints up to JUMP_STEP_LENGTH apart
+JUMP_STEP_LENGTH = 0.01  # m; longer waypoint steps allow MAX_JOINT_STEP in proportion
 JUMP_RATIO = 3.0  # ... unless the previous step moved at least 1/JUMP_RATIO of it (a smooth speed-up near a singularity)
+
+
+def _segments(distance: float, step: float) -> int:
+    """Number of waypoint steps of a Cartesian line of ``distance`` m at most ``step`` m apart (>= 2)."""
+    return max(2, int(np.ceil(distance / step)))
 
 
 def line_waypoints(
@@ -69,7 +75,7 @@ def line_waypoints(
     """IK waypoints (M, nq) moving G along ``direction_W`` by ``distance`` m every ``step`` m with its
     orientation kept. A waypoint counts as out of reach when its IK does not converge or when it
     jumps to another branch of the arm's self-motion (a joint moving more than ``MAX_JOINT_STEP``
-    between waypoints up to 1 cm apart and more than ``JUMP_RATIO`` times the previous step's
+    between waypoints up to ``JUMP_STEP_LENGTH`` apart and more than ``JUMP_RATIO`` times the previous step's
     largest change: between such waypoints the TCP would leave the line; near a singularity the
     joints speed up smoothly, which is no jump). Raises
     IKNotConvergedError for an unreachable waypoint (``partial``: only for the first one; otherwise
@@ -80,8 +86,8 @@ def line_waypoints(
     T0 = model.tcp_pose(q)
     u = np.asarray(direction_W, dtype=float)
     u = u / np.linalg.norm(u)
-    n = max(2, int(np.ceil(distance / step)))
-    max_jump = MAX_JOINT_STEP * max(1.0, (distance / n) / 0.01)
+    n = _segments(distance, step)
+    max_jump = MAX_JOINT_STEP * max(1.0, (distance / n) / JUMP_STEP_LENGTH)
     wps = [q]
     locked = (model.lift_index,) if lock_lift and model.lift_index is not None else ()
     opts = ik.IKOptions(locked=locked)
@@ -106,8 +112,7 @@ def line_reach(model: RobotModel, q_current: np.ndarray, direction_W: np.ndarray
         wps = line_waypoints(model, q_current, direction_W, distance, step, partial=True)
     except IKNotConvergedError:
         return 0.0
-    n = max(2, int(np.ceil(distance / step)))
-    return distance * (len(wps) - 1) / n
+    return distance * (len(wps) - 1) / _segments(distance, step)
 
 
 def cartesian_line(
@@ -127,10 +132,10 @@ def cartesian_line(
     timing breaks a joint limit (the spline through a near-singular stretch overshoots) ends before
     its largest joint step instead; a full line raises LimitsViolatedError."""
     wps = line_waypoints(model, q_current, direction_W, distance, step, lock_lift, partial)
-    n = max(2, int(np.ceil(distance / step)))
+    seg = distance / _segments(distance, step)
     while True:
         try:
-            return paced(wps, model.limits, distance / n, speed, dt)
+            return paced(wps, model.limits, seg, speed, dt)
         except LimitsViolatedError:
             if not partial or len(wps) <= 2:
                 raise
