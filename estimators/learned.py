@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from estimators.base import Estimator
+from estimators.error_head import ErrorHead
 from estimators.model_io import default_model_path, load_model
 from estimators.plausibility import PatternBounds
 from estimators.types import Estimate, Observation, Status, has_contact, invalid, validate
@@ -25,10 +26,12 @@ from estimators.types import Estimate, Observation, Status, has_contact, invalid
 class NetworkEstimator(Estimator):
     """variant: tactile | tactile_ft | ft. ``model``: path of a model file (default: shipped one).
     ``contact_threshold``: a tactile variant reports ``no_contact`` when no taxel exceeds it.
-    ``max_coverage``: fraction of both pads in contact above which the estimate is refused."""
+    ``max_coverage``: fraction of both pads in contact above which the estimate is refused.
+    ``max_error_probability``: with a model that has an error head (``estimators.error_head``), an
+    estimate whose probability of being off by more than the head's bound exceeds this is refused."""
 
     def __init__(self, variant: str = "tactile", model: str | Path | None = None, contact_threshold: float = 0.02,
-                 max_coverage: float = 0.9, check_plausibility: bool = True):
+                 max_coverage: float = 0.9, check_plausibility: bool = True, max_error_probability: float = 0.5):
         self.name = variant
         self.model_path = Path(model) if model is not None else default_model_path(variant)
         self.net, self.meta = load_model(self.model_path, variant)
@@ -41,6 +44,11 @@ class NetworkEstimator(Estimator):
         self.ood_threshold = self.meta.get("ood_threshold") if check_plausibility else None
         pb = self.meta.get("pattern_bounds")
         self.pattern_bounds = PatternBounds.from_dict(pb) if (pb and check_plausibility and self.needs_tactile) else None
+        eh = self.meta.get("error_head")
+        self.error_head = ErrorHead.from_dict(eh) if (eh and check_plausibility) else None
+        if not 0.0 < max_error_probability <= 1.0:
+            raise ValueError(f"max_error_probability must lie in (0, 1], got {max_error_probability}")
+        self.max_error_probability = max_error_probability
 
     def _refuse(self, R: np.ndarray | None, conf: float, reason: str) -> Estimate:
         return Estimate(Status.LOW_CONFIDENCE, R, conf, reason, self.name)
@@ -73,4 +81,11 @@ class NetworkEstimator(Estimator):
             confidence = float(np.clip(1.0 - dist / (2.0 * self.ood_threshold), 0.0, 1.0))
             if dist > self.ood_threshold:
                 return self._refuse(R, confidence, f"input unlike the training data (feature distance {dist:.1f} > {self.ood_threshold:.1f})")
-        return Estimate(Status.OK, R, confidence, "", self.name, {"feature_distance": dist})
+        extras = {"feature_distance": dist}
+        if self.error_head is not None:
+            p_err = float(self.error_head.probability(feats)[0])
+            extras["error_probability"] = p_err
+            if p_err > self.max_error_probability:
+                return Estimate(Status.LOW_CONFIDENCE, R, confidence, f"the network expects to be off by more than "
+                                f"{self.error_head.bound:.2f} rad here (p = {p_err:.2f}): an ambiguous pattern", self.name, extras)
+        return Estimate(Status.OK, R, confidence, "", self.name, extras)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from estimators.error_head import ErrorHead
 from estimators.inference import VARIANTS, NumpyPlacingNet, expected_shapes
 from estimators.plausibility import PatternBounds
 from estimators.sensor_profile import PadLayout, SensorProfileError, parse_layout
@@ -89,6 +90,14 @@ def _check_meta(meta, path: Path, variant: str | None) -> tuple[str, int, int, P
             PatternBounds.from_dict(pb)
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{path}: pattern_bounds invalid ({exc})") from None
+    eh = meta.get("error_head")
+    if eh is not None:
+        try:
+            head = ErrorHead.from_dict(eh)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelFileError(f"{path}: error_head invalid ({str(exc)[:80]})") from None
+        if head.weights.shape != (hidden,) or not np.all(np.isfinite(head.weights)) or not np.all(head.scale > 0):
+            raise ModelFileError(f"{path}: error_head must hold {hidden} finite weights and positive scales")
     q = meta.get("ood_threshold")
     if q is not None and (isinstance(q, bool) or not isinstance(q, int | float) or not math.isfinite(q) or q <= 0):
         raise ModelFileError(f"{path}: ood_threshold must be a positive number")

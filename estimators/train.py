@@ -6,7 +6,9 @@ Input: any mapping with arrays tactile (N, 2, rows, columns), wrench (N, 6), R_W
 (N, 3) (a ``sim_harness`` dataset provides them). Optional augmentation (``augment=True``) applies
 sensor nuisances on the fly: per-taxel gain spread, read noise and a global gain change.
 After training, the kept network's feature statistics on the training split are stored with it
-and ``ood_threshold`` (the ``ood_quantile`` of the training distances) bounds what it accepts.
+and ``ood_threshold`` (the ``ood_quantile`` of the training distances) bounds what it accepts;
+an error head (``estimators.error_head``) is fitted on the held-out split: how likely the kept
+network is off by more than its ``bound`` for given features.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import torch
 
+from estimators.error_head import ErrorHead, fit_error_head
 from estimators.network import VARIANTS, PlacingNet, angular_loss
 from estimators.plausibility import PatternBounds
 
@@ -50,6 +53,7 @@ class TrainResult:
     split: dict
     config: TrainConfig
     wall_time_s: float
+    error_head: ErrorHead | None = None  # fitted on the held-out split
 
     def metrics(self) -> dict:
         return {
@@ -155,10 +159,11 @@ def _train(data, config: TrainConfig, on_batch, n: int) -> TrainResult:
     bounds = PatternBounds.from_images(tr[0].numpy(), 1.0 - config.ood_quantile).as_dict() if config.variant != "ft" else None
     net.eval()
     with torch.no_grad():
-        final = float(angular_loss(net(te[0], te[1]), te[2], te[3]).mean())
+        errors = angular_loss(net(te[0], te[1]), te[2], te[3])
+        head = fit_error_head(net.features(te[0], te[1]).double().numpy(), errors.double().numpy())
     return TrainResult(
-        net, ood, bounds, best, final, hist, {"train": train_idx.tolist(), "test": test_idx.tolist()}, config,
-        time.perf_counter() - t0,
+        net, ood, bounds, best, float(errors.mean()), hist, {"train": train_idx.tolist(), "test": test_idx.tolist()}, config,
+        time.perf_counter() - t0, head,
     )
 
 
@@ -167,6 +172,7 @@ def result_meta(res: TrainResult, dataset_meta: dict | None = None, dataset_path
     return {
         "ood_threshold": res.ood_threshold,
         "pattern_bounds": res.pattern_bounds,
+        "error_head": None if res.error_head is None else res.error_head.as_dict(),
         "train_config": asdict(res.config),
         "metrics": res.metrics(),
         "dataset": {
