@@ -471,3 +471,24 @@ def test_the_re_estimate_after_the_release_is_judged_by_its_axis(monkeypatch, tu
     else:
         assert status is Status.SUCCESS, error()
         assert result().stay_tilt < 0.1
+
+
+def test_a_tactile_dropout_while_re_touching_fails_as_a_dropout_holding_the_object():
+    """Fault campaign episode 109: the pads' stream stopped while the fingers closed again; the
+    re-estimate then read a window with missing frames and raised (internal_error). Now the re-touch
+    checks every frame like the stages before it."""
+
+    class Dropping(FakeRobot):
+        def close_gripper(self):
+            super().close_gripper()
+            self.dropped = True
+
+        def tactile(self):
+            return None if getattr(self, "dropped", False) else super().tactile()
+
+    robot = Dropping(theta=0.5, contact_height=CONTACT)
+    root = build(robot)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    e = error()
+    assert e.code.value == "sensor_dropout" and e.phase == "release", e
+    assert not result().success and robot.closed >= 1

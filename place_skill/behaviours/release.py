@@ -48,6 +48,7 @@ RESEAT_PRESS = 1.0  # N of press at which going down again to re-seat the object
 STAY_TIME = 0.6  # s the open gripper must feel nothing after opening
 LEAN_FORCE = 0.3  # N
 MIN_WEIGHT = 0.15  # N: lighter loads are below the wrist's resolution; tactile evidence decides
+TACTILE_STAGES = ("unloading", "checking", "retouch")  # the stages that act on the pads (opening and staying watch the wrist)
 ALARM_FRAMES = 3  # frames a release alarm must hold (the object settling as the fingers let go jolts the wrist for ~1)
 
 
@@ -88,7 +89,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         if q is None:
             return self.fail(FailureCode.SENSOR_DROPOUT, "joint states lost during the release")
         tactile = r.tactile()
-        if (refusal := self._tactile_guard.check(tactile, now)) is not None and self._stage in ("unloading", "checking"):
+        if (refusal := self._tactile_guard.check(tactile, now)) is not None and self._stage in TACTILE_STAGES:
             return self.refuse(refusal)
         wrench = r.wrench() if r.has_wrench else None
         if r.has_wrench and (refusal := self._wrench_guard.check(wrench, now)) is not None:
