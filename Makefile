@@ -55,18 +55,20 @@ lint: setup
 bench: setup
 	for b in bench/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
-# regenerate the shipped models and Table I from scratch (~15 min on 2 cores for TIAGo): 14,400
-# hand-overs with domain-randomised pads around the calibrated Myrmex model, the three variants
-# with augmentation. 14,400 rather than the earlier 4,800: the tactile network's error on a common
-# held-out set fell from 0.101 to 0.071 rad and placing on the training objects rose from 80 to
-# 90 % on TIAGo, 85 to 87.5 % on Panda (docs/results.md).
+# regenerate the shipped models and Table I from scratch (~30 min on 2 cores for TIAGo): 21,600
+# hand-overs with domain-randomised pads around the calibrated Myrmex model, a third of the arm
+# poses holding a random-size variant of the primitive (--vary-shapes, docs/design.md 20), then
+# the three variants with augmentation and an error head each. TIAGo's shipped models are these
+# (2026-12-18); Panda's (ROBOT=panda) are still the 14,400-hand-over models without variants
+# (make models ROBOT=panda SAMPLES=14400 VARY=0 retrains them that way, now with an error head).
 # ROBOT=panda writes Panda's models to estimators/models/panda (its profile's `models: panda`).
 ROBOT ?= tiago
-SAMPLES ?= 14400
+SAMPLES ?= 21600
+VARY ?= 0.3333
 MODELS ?= $(if $(filter tiago,$(ROBOT)),estimators/models,estimators/models/$(ROBOT))
 PLOTS ?= $(if $(filter tiago,$(ROBOT)),docs,$(OUT)/plots_$(ROBOT))
 models: setup
-	$(BIN)/place-by-touch collect --robot $(ROBOT) --objects cylinder,cuboid --samples $(SAMPLES) --workers 2 --seed 0 --out $(OUT)/train_$(ROBOT).npz
+	$(BIN)/place-by-touch collect --robot $(ROBOT) --objects cylinder,cuboid --samples $(SAMPLES) --vary-shapes $(VARY) --workers 2 --seed 0 --out $(OUT)/train_$(ROBOT).npz
 	$(BIN)/place-by-touch train --data $(OUT)/train_$(ROBOT).npz --variant all --epochs 40 --seed 0 --out $(MODELS) --plots $(PLOTS) --table docs/table1_$(ROBOT).md --force
 	$(if $(filter tiago,$(ROBOT)),$(BIN)/python tests/data/make_recorded_samples.py $(OUT)/train_$(ROBOT).npz $(MODELS))
 

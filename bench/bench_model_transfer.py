@@ -3,7 +3,8 @@
 A quick offline check of how a network transfers to objects it was not trained on: collect
 hand-overs of those objects once, then compare models on the same samples. Prints, per model and
 object, the share of ``ok`` estimates and the mean / median angle (rad) between the estimated and
-the true placing normal in G.
+the true placing normal in G over them, with the model's checks (plausibility, error head) and
+without any ("raw").
 
     .venv/bin/place-by-touch collect --objects unseen-names --samples 700 --seed 5 --out out/unseen.npz
     .venv/bin/python bench/bench_model_transfer.py out/unseen.npz estimators/models/tactile.npz other.npz
@@ -20,9 +21,10 @@ from estimators.types import Observation
 from sim_harness.dataset import load_dataset
 
 
-def errors(model: str, ds) -> tuple[np.ndarray, np.ndarray]:
-    """(angle per sample in rad, ok per sample) of the tactile network in ``model``."""
-    est = NetworkEstimator("tactile", model=model)
+def errors(model: str, ds, checks: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(angle per sample in rad, ok per sample) of the tactile network in ``model``; without
+    ``checks`` no plausibility check or error head refuses anything."""
+    est = NetworkEstimator("tactile", model=model, check_plausibility=checks)
     ang, ok = np.full(len(ds), np.nan), np.zeros(len(ds), bool)
     for i in range(len(ds)):
         e = est.estimate(Observation(ds["tactile"][i], ds["R_WG"][i]))
@@ -41,12 +43,14 @@ def main() -> None:
     names = sorted(set(ds.objects))
     print(f"{'model':40s} " + " ".join(f"{n:>20s}" for n in names) + f" {'all':>20s}")
     for m in a.models:
-        ang, ok = errors(m, ds)
-        cells = []
-        for sel in [ds.objects == n for n in names] + [np.ones(len(ds), bool)]:
-            s = ang[sel & ok]
-            cells.append(f"{ok[sel].mean():4.0%} {np.mean(s):.3f}/{np.median(s):.3f}" if len(s) else "   -")
-        print(f"{m[-40:]:40s} " + " ".join(f"{c:>20s}" for c in cells))
+        for checks in (True, False):
+            ang, ok = errors(m, ds, checks)
+            cells = []
+            for sel in [ds.objects == n for n in names] + [np.ones(len(ds), bool)]:
+                s = ang[sel & ok]
+                cells.append(f"{ok[sel].mean():4.0%} {np.mean(s):.3f}/{np.median(s):.3f}" if len(s) else "   -")
+            label = m[-34:] + ("" if checks else " (raw)")
+            print(f"{label:40s} " + " ".join(f"{c:>20s}" for c in cells))
 
 
 if __name__ == "__main__":

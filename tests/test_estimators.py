@@ -152,25 +152,30 @@ def test_registry_names_and_plugins(monkeypatch):
 
 
 def test_shipped_models_load_and_estimate_recorded_samples(recorded):
-    errs = {}
+    """16 held-out samples of the shipped models' dataset. The error head (estimators/error_head.py)
+    may refuse an estimate, never silently, and what it refuses is worse than what it accepts;
+    F/T alone cannot tell the axis (the paper's finding) and says so."""
+    accepted, refused = {}, {}
     for variant in ("tactile", "tactile_ft", "ft"):
         net, meta = load_model(default_model_path(variant), variant)
-        assert meta["variant"] == variant and meta["metrics"]["epochs"] == 40
+        assert meta["variant"] == variant and meta["metrics"]["epochs"] == 40 and meta["error_head"] is not None
         est = estimators.create(variant)
-        e_v, refused = [], 0
+        accepted[variant], refused[variant] = [], []
         for i in range(len(recorded)):
             obs = Observation(recorded["tactile"][i], recorded["R_WG"][i], recorded["wrench"][i])
             e = est.estimate(obs)
-            if not e.ok:  # the plausibility gate may refuse a rare held-out pattern, never silently
+            err = angular_error(recorded["R_WG"][i], e.R_GO, recorded["z_gt"][i])
+            if not e.ok:
                 assert e.status.value == "low_confidence" and e.reason
-                refused += 1
-                continue
-            e_v.append(angular_error(recorded["R_WG"][i], e.R_GO, recorded["z_gt"][i]))
-        assert refused <= 2, variant
-        errs[variant] = float(np.mean(e_v))
-    # realistic Myrmex model: Table I measured 0.11 / 0.09 rad on the held-out split
-    assert errs["tactile"] < 0.2 and errs["tactile_ft"] < 0.2
-    assert errs["ft"] > 3 * errs["tactile"]  # the paper's finding: F/T alone does not determine the axis
+            (accepted if e.ok else refused)[variant].append(err)
+    for variant in ("tactile", "tactile_ft"):
+        assert len(refused[variant]) <= 4, variant
+        assert np.mean(accepted[variant]) < 0.2, variant  # Table I: 0.15 rad held-out (0.08 on the primitives)
+        if refused[variant]:
+            assert np.mean(refused[variant]) > 2 * np.mean(accepted[variant]), variant
+    assert len(refused["ft"]) >= 14  # the wrench alone does not determine the axis, and the head knows it
+    everything = {v: np.mean(accepted[v] + refused[v]) for v in accepted}
+    assert everything["ft"] > 3 * everything["tactile"]
 
 
 def _rewrite_meta(path, change) -> None:

@@ -1,5 +1,6 @@
-"""Rebuild tests/data/recorded_samples.npz: 16 held-out samples (8 cylinder, 8 cuboid) of the
-dataset the shipped tactile model was trained on. Run by `make models`.
+"""Rebuild tests/data/recorded_samples.npz: 16 held-out samples (8 cylinder, 8 cuboid, the
+primitives themselves, not their size variants) of the dataset the shipped tactile model was
+trained on. Run by `make models`.
 
     python tests/data/make_recorded_samples.py out/train_tiago.npz estimators/models
 """
@@ -16,8 +17,10 @@ ds = load_dataset(sys.argv[1])
 models = Path(sys.argv[2]) if len(sys.argv) > 2 else Path("estimators/models")
 test = np.array(load_model(models / "tactile.npz")[1]["test_indices"])
 rng = np.random.default_rng(0)
-pick = np.sort(np.concatenate([rng.choice(test[ds.objects[test] == o], 8, replace=False) for o in ("cylinder", "cuboid")]))
-meta = {k: v for k, v in ds.meta.items() if k != "sensor_draws"}
+shapes = ds.meta.get("shape_draws") or [None] * len(ds)
+plain = np.array([shapes[i] is None for i in test], dtype=bool)
+pick = np.sort(np.concatenate([rng.choice(test[plain & (ds.objects[test] == o)], 8, replace=False) for o in ("cylinder", "cuboid")]))
+meta = {k: v for k, v in ds.meta.items() if k not in ("sensor_draws", "shape_draws")}
 sub = Dataset({k: v[pick] for k, v in ds.arrays.items()}, ds.objects[pick],
               {**meta, "note": "16 held-out samples of the `make models` dataset for tests"})
 sub.save(Path(__file__).parent / "recorded_samples.npz")
