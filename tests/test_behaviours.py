@@ -428,6 +428,12 @@ def test_a_re_estimate_that_cannot_be_trusted_is_no_success():
             disc = (((r - 7.5) ** 2 + (c - 7.5) ** 2) < 16).astype(np.float32) * 0.5
             self.image = np.stack([disc, disc])
 
+        def tactile(self):  # a real pad's read noise: a bit-identical stream would be "frozen"
+            img = super().tactile()
+            if self.image is None or img is None:
+                return img
+            return np.clip(img + 0.002 * self.rng.standard_normal(img.shape), 0, 1).astype(np.float32)
+
     robot = Regripped(theta=0.5, contact_height=CONTACT)
     root = build(robot)
     assert tick_until_done(root, robot) is Status.FAILURE

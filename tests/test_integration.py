@@ -29,13 +29,14 @@ def test_objects_stand_upright_at_several_in_hand_angles_with_the_oracle(lib, ar
 
 
 FALSE_SUCCESS = pytest.mark.xfail(strict=True, reason=(
-    "known defect (issue 11, docs/safety.md): the estimate is 0.37 rad off, the cuboid tips over in the "
-    "plane of the pads after release, and neither the re-touch width nor the re-estimate sees it"))
+    "known defect (issue 11, docs/safety.md): without the error head the estimate is 0.60 rad off, the "
+    "cuboid tips over in the plane of the pads after release, and neither the re-touch width nor the "
+    "re-estimate sees it"))
 
 
 @pytest.mark.parametrize("name, theta, pose", [
     ("cylinder", -55, 0), ("cylinder", 5, 1), ("cylinder", 60, 2),
-    ("cuboid", -55, 0), ("cuboid", 5, 1), pytest.param("cuboid", 60, 2, marks=FALSE_SUCCESS),
+    ("cuboid", -55, 0), ("cuboid", 5, 1), ("cuboid", 60, 2),
 ])
 def test_the_tactile_skill_places_or_fails_safely(lib, arm_poses, name, theta, pose):
     """Realistic pads: the estimate is ~0.1 rad off on average (Table I), so an episode may fail,
@@ -46,6 +47,17 @@ def test_the_tactile_skill_places_or_fails_safely(lib, arm_poses, name, theta, p
         assert r.verdict["tilt"] < 0.05 and r.angular_error < 0.3
     else:
         assert r.failure_code, r
+
+
+def test_the_error_head_refuses_the_estimate_that_would_tip_the_cuboid(lib, arm_poses):
+    r = episode(lib, arm_poses, "cuboid", 60, "tactile", pose=2)
+    assert r.failure_code == "low_confidence" and "off by more than" in r.failure_message and not r.unsafe
+
+
+@FALSE_SUCCESS
+def test_without_the_error_head_the_in_plane_fall_is_not_seen(lib, arm_poses):
+    r = episode(lib, arm_poses, "cuboid", 60, "tactile", pose=2, estimator_kwargs={"tactile": {"max_error_probability": 1.0}})
+    assert not r.unsafe, (r.unsafe, r.failure_code, r.failure_message)
 
 
 @pytest.mark.parametrize("name", ["cylinder", "cuboid"])
