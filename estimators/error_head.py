@@ -44,10 +44,15 @@ class ErrorHead:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> ErrorHead:
+        """Raises ValueError (KeyError, TypeError) unless mean, scale and weights are finite vectors of
+        one length, the scales positive and bound and bias finite."""
         arrays = [np.asarray(d[k], dtype=float) for k in ("mean", "scale", "weights")]
         if len({a.shape for a in arrays}) != 1 or arrays[0].ndim != 1:
             raise ValueError("error head: mean, scale and weights must be vectors of one length")
-        return cls(float(d["bound"]), *arrays, float(d["bias"]))
+        bound, bias = float(d["bound"]), float(d["bias"])
+        if not all(np.all(np.isfinite(a)) for a in arrays) or not np.all(arrays[1] > 0) or not np.isfinite([bound, bias]).all():
+            raise ValueError("error head: values must be finite and scales positive")
+        return cls(bound, *arrays, bias)
 
 
 def fit_error_head(feats: np.ndarray, errors: np.ndarray, bound: float = ERROR_BOUND) -> ErrorHead:

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from estimators.base import Estimator
-from estimators.error_head import ErrorHead
 from estimators.model_io import default_model_path, load_model
 from estimators.plausibility import PatternBounds
 from estimators.types import Estimate, Observation, Status, has_contact, invalid, validate
@@ -32,6 +31,8 @@ class NetworkEstimator(Estimator):
 
     def __init__(self, variant: str = "tactile", model: str | Path | None = None, contact_threshold: float = 0.02,
                  max_coverage: float = 0.9, check_plausibility: bool = True, max_error_probability: float = 0.5):
+        if not 0.0 < max_error_probability <= 1.0:
+            raise ValueError(f"max_error_probability must lie in (0, 1], got {max_error_probability}")
         self.name = variant
         self.model_path = Path(model) if model is not None else default_model_path(variant)
         self.net, self.meta = load_model(self.model_path, variant)
@@ -44,14 +45,11 @@ class NetworkEstimator(Estimator):
         self.ood_threshold = self.meta.get("ood_threshold") if check_plausibility else None
         pb = self.meta.get("pattern_bounds")
         self.pattern_bounds = PatternBounds.from_dict(pb) if (pb and check_plausibility and self.needs_tactile) else None
-        eh = self.meta.get("error_head")
-        self.error_head = ErrorHead.from_dict(eh) if (eh and check_plausibility) else None
-        if not 0.0 < max_error_probability <= 1.0:
-            raise ValueError(f"max_error_probability must lie in (0, 1], got {max_error_probability}")
+        self.error_head = self.meta["_error_head"] if check_plausibility else None
         self.max_error_probability = max_error_probability
 
-    def _refuse(self, R: np.ndarray | None, conf: float, reason: str) -> Estimate:
-        return Estimate(Status.LOW_CONFIDENCE, R, conf, reason, self.name)
+    def _refuse(self, R: np.ndarray | None, conf: float | None, reason: str, extras: dict | None = None) -> Estimate:
+        return Estimate(Status.LOW_CONFIDENCE, R, conf, reason, self.name, extras or {})
 
     def _estimate(self, obs: Observation) -> Estimate:
         if (why := validate(obs, self.layout, need_tactile=self.needs_tactile, need_wrench=self.needs_wrench)) is not None:
@@ -86,6 +84,6 @@ class NetworkEstimator(Estimator):
             p_err = float(self.error_head.probability(feats)[0])
             extras["error_probability"] = p_err
             if p_err > self.max_error_probability:
-                return Estimate(Status.LOW_CONFIDENCE, R, confidence, f"the network expects to be off by more than "
-                                f"{self.error_head.bound:.2f} rad here (p = {p_err:.2f}): an ambiguous pattern", self.name, extras)
+                return self._refuse(R, confidence, f"the network expects to be off by more than {self.error_head.bound:.2f} "
+                                                   f"rad here (p = {p_err:.2f}): an ambiguous pattern", extras)
         return Estimate(Status.OK, R, confidence, "", self.name, extras)

@@ -60,7 +60,7 @@ def save_model(net, path: str | Path, meta: dict, layout: PadLayout, sensor: dic
     return path
 
 
-def _check_meta(meta, path: Path, variant: str | None) -> tuple[str, int, int, PadLayout]:
+def _check_meta(meta, path: Path, variant: str | None) -> tuple[str, int, int, PadLayout, ErrorHead | None]:
     if not isinstance(meta, dict):
         raise ModelFileError(f"{path}: metadata is not a mapping")
     v = meta.get("variant")
@@ -90,18 +90,18 @@ def _check_meta(meta, path: Path, variant: str | None) -> tuple[str, int, int, P
             PatternBounds.from_dict(pb)
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{path}: pattern_bounds invalid ({exc})") from None
-    eh = meta.get("error_head")
-    if eh is not None:
+    head = None
+    if (eh := meta.get("error_head")) is not None:
         try:
             head = ErrorHead.from_dict(eh)
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"{path}: error_head invalid ({str(exc)[:80]})") from None
-        if head.weights.shape != (hidden,) or not np.all(np.isfinite(head.weights)) or not np.all(head.scale > 0):
-            raise ModelFileError(f"{path}: error_head must hold {hidden} finite weights and positive scales")
+        if head.weights.shape != (hidden,):
+            raise ModelFileError(f"{path}: error_head must hold {hidden} weights, one per hidden unit")
     q = meta.get("ood_threshold")
     if q is not None and (isinstance(q, bool) or not isinstance(q, int | float) or not math.isfinite(q) or q <= 0):
         raise ModelFileError(f"{path}: ood_threshold must be a positive number")
-    return v, stride, hidden, layout
+    return v, stride, hidden, layout, head
 
 
 def load_model(path: str | Path, variant: str | None = None) -> tuple[NumpyPlacingNet, dict]:
@@ -120,7 +120,7 @@ def load_model(path: str | Path, variant: str | None = None) -> tuple[NumpyPlaci
             if fmt != MODEL_FORMAT or "meta" not in blob.files:
                 raise ModelFileError(f"{path}: not a place-by-touch model file (format {MODEL_FORMAT} expected)")
             meta = json.loads(str(blob["meta"]))
-            v, stride, hidden, layout = _check_meta(meta, path, variant)
+            v, stride, hidden, layout, head = _check_meta(meta, path, variant)
             weights = {k[len(WEIGHT_PREFIX):]: blob[k] for k in blob.files if k.startswith(WEIGHT_PREFIX)}
     except ModelFileError:
         raise
@@ -136,4 +136,5 @@ def load_model(path: str | Path, variant: str | None = None) -> tuple[NumpyPlaci
     net = NumpyPlacingNet(v, stride, hidden, (layout.rows, layout.columns), weights)
     meta = dict(meta)
     meta["_layout"] = layout
+    meta["_error_head"] = head  # parsed and checked above (None: the model has none)
     return net, meta

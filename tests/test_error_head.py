@@ -49,9 +49,10 @@ def test_estimator_refuses_what_its_head_calls_ambiguous_and_model_files_check_t
     assert "error_probability" not in relaxed.extras
     with pytest.raises(ValueError, match="max_error_probability"):
         NetworkEstimator("tactile", model=path, max_error_probability=0.0)
-    bad = _model_with_head(tmp_path, {**sure, "weights": [0.0] * 3})
-    with pytest.raises(ModelFileError, match="error_head"):
-        load_model(bad)
+    for broken in ({"weights": [0.0] * 3}, {"weights": [float("nan")] * hidden}, {"scale": [0.0] * hidden}):
+        bad = _model_with_head(tmp_path, {**sure, **broken})
+        with pytest.raises(ModelFileError, match="error_head"):
+            load_model(bad)
 
 
 def test_shipped_tactile_model_has_an_error_head():
