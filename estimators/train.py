@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from estimators.error_head import ErrorHead, fit_error_head
-from estimators.network import VARIANTS, PlacingNet, angular_loss
+from estimators.network import VARIANTS, PlacingNet, angular_loss, gram_schmidt
 from estimators.plausibility import PatternBounds
 
 
@@ -159,8 +159,9 @@ def _train(data, config: TrainConfig, on_batch, n: int) -> TrainResult:
     bounds = PatternBounds.from_images(tr[0].numpy(), 1.0 - config.ood_quantile).as_dict() if config.variant != "ft" else None
     net.eval()
     with torch.no_grad():
-        errors = angular_loss(net(te[0], te[1]), te[2], te[3])
-        head = fit_error_head(net.features(te[0], te[1]).double().numpy(), errors.double().numpy())
+        feats = net.features(te[0], te[1])
+        errors = angular_loss(gram_schmidt(net.mlp[-1](feats)), te[2], te[3])  # = net(te[0], te[1]), features computed once
+        head = fit_error_head(feats.double().numpy(), errors.double().numpy())
     return TrainResult(
         net, ood, bounds, best, float(errors.mean()), hist, {"train": train_idx.tolist(), "test": test_idx.tolist()}, config,
         time.perf_counter() - t0, head,
