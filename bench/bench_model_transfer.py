@@ -18,6 +18,7 @@ import numpy as np
 
 from estimators.learned import NetworkEstimator
 from estimators.types import Observation
+from motion.rotation import angular_error
 from sim_harness.dataset import load_dataset
 
 
@@ -30,7 +31,7 @@ def errors(model: str, ds, checks: bool = True) -> tuple[np.ndarray, np.ndarray]
         e = est.estimate(Observation(ds["tactile"][i], ds["R_WG"][i]))
         ok[i] = e.ok
         if e.R_GO is not None:
-            ang[i] = float(np.arccos(np.clip(e.R_GO[:, 2] @ ds["R_GO"][i][:, 2], -1.0, 1.0)))
+            ang[i] = angular_error(ds["R_WG"][i], e.R_GO, ds["z_gt"][i])
     return ang, ok
 
 

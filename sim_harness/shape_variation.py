@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sim_harness.materials import materials
-from sim_harness.objects import ObjectSpec
+from sim_harness.objects import SHAPES, ObjectSpec
 
 MIN_WIDTH = 0.025  # m: narrowest squeezed width drawn (a thinner object barely lights the pads)
 WIDTH_MARGIN = 0.005  # m: kept free of the gripper's full opening beyond the grasp margin
@@ -43,7 +43,7 @@ class ShapeDraw:
 def draw_variant(spec: ObjectSpec, max_width: float, rng: np.random.Generator) -> tuple[ObjectSpec, ShapeDraw]:
     """A random member of ``spec``'s shape family (cylinder or box) whose squeezed width is at
     most ``max_width`` (m). URDF objects have no family: ValueError."""
-    if spec.shape not in ("cylinder", "box"):
+    if spec.shape not in SHAPES:
         raise ValueError(f"object {spec.name!r}: shape variation needs a cylinder or a box, not {spec.shape!r}")
     if max_width < MIN_WIDTH:
         raise ValueError(f"shape variation: the gripper holds at most {max_width:.3f} m, below {MIN_WIDTH} m")

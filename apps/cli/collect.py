@@ -34,7 +34,7 @@ def add_parser(sub) -> None:
 
 
 def run(a: argparse.Namespace) -> int:
-    from sim_harness.objects import ObjectFileError, load_objects
+    from sim_harness.objects import SHAPES, ObjectFileError, load_objects
     from sim_harness.pad_model import PadModelError
     from sim_harness.scenario import ObjectDoesNotFitError, check_fits_gripper
 
@@ -52,7 +52,7 @@ def run(a: argparse.Namespace) -> int:
             check_fits_gripper(lib[n], robot)
         except ObjectDoesNotFitError as exc:
             raise UserError(f"argument --objects: {exc}") from None
-        if a.vary_shapes > 0 and lib[n].shape not in ("cylinder", "box"):
+        if a.vary_shapes > 0 and lib[n].shape not in SHAPES:
             raise UserError(f"argument --vary-shapes: object {n!r} is a {lib[n].shape}, not a cylinder or a box")
     out = out_file(a.out, suffix=".npz")
     backend = make_backend(a)
