@@ -1,5 +1,6 @@
 """Median inference time of every built-in estimator on one observation (a recorded sample).
-Budget (DESIGN.md): < 1 ms each.
+Budget (DESIGN.md): < 1 ms each. A learned model's error-head refusal counts: it is decided
+after the full forward pass.
 
     .venv/bin/python bench/bench_estimators.py
 """
@@ -28,8 +29,9 @@ def main() -> None:
             t = time.perf_counter()
             e = est.estimate(obs)
             ts.append(time.perf_counter() - t)
-        assert e.ok, e.reason
-        print(f"{name:11s} median {np.median(ts) * 1e3:.3f} ms  p95 {np.percentile(ts, 95) * 1e3:.3f} ms")
+        # the error head's refusal comes after the whole forward pass (F/T alone is refused on every input)
+        assert e.ok or "expects to be off" in e.reason, e.reason
+        print(f"{name:11s} median {np.median(ts) * 1e3:.3f} ms  p95 {np.percentile(ts, 95) * 1e3:.3f} ms  ({e.status.value})")
 
 
 if __name__ == "__main__":
