@@ -35,5 +35,11 @@ class Estimator(ABC):
             return invalid(f"estimator output rejected: {why}", self.name)
         return e
 
+    def coarse(self) -> Estimator:
+        """This estimator for a coarse question (is the placing axis within ~0.7 rad of vertical,
+        i.e. standing against fallen over): without refusals that only guard a finer error bound.
+        The base estimator has none and returns itself."""
+        return self
+
     @abstractmethod
     def _estimate(self, obs: Observation) -> Estimate: ...

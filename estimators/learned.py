@@ -12,6 +12,7 @@ on the training data).
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +48,18 @@ class NetworkEstimator(Estimator):
         self.pattern_bounds = PatternBounds.from_dict(pb) if (pb and check_plausibility and self.needs_tactile) else None
         self.error_head = self.meta["_error_head"] if check_plausibility else None
         self.max_error_probability = max_error_probability
+        self._coarse: NetworkEstimator | None = None  # made by coarse() when first asked
+
+    def coarse(self) -> NetworkEstimator:
+        """A copy without the error head (it guards the head's 0.2 rad bound, far finer than telling a
+        standing object from a fallen one); every other check stays. Made once and kept."""
+        if self.error_head is None:
+            return self
+        if self._coarse is None:
+            twin = copy.copy(self)
+            twin.error_head = None
+            self._coarse = twin
+        return self._coarse
 
     def _refuse(self, R: np.ndarray | None, conf: float | None, reason: str, extras: dict | None = None) -> Estimate:
         return Estimate(Status.LOW_CONFIDENCE, R, conf, reason, self.name, extras or {})

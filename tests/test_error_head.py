@@ -47,6 +47,13 @@ def test_estimator_refuses_what_its_head_calls_ambiguous_and_model_files_check_t
     assert e.status is Status.LOW_CONFIDENCE and "off by more than 0.20 rad" in e.reason and e.extras["error_probability"] > 0.99
     relaxed = NetworkEstimator("tactile", model=path, check_plausibility=False).estimate(obs)
     assert "error_probability" not in relaxed.extras
+    # the coarse twin (standing or fallen) answers without the head, with the same axis, and is kept
+    coarse = est.coarse()
+    c = coarse.estimate(obs)
+    assert c.status is Status.OK and "error_probability" not in c.extras and est.coarse() is coarse
+    np.testing.assert_allclose(c.R_GO, e.R_GO)
+    assert est.estimate(obs).status is Status.LOW_CONFIDENCE  # the original keeps its head
+    assert coarse.coarse() is coarse
     with pytest.raises(ValueError, match="max_error_probability"):
         NetworkEstimator("tactile", model=path, max_error_probability=0.0)
     for broken in ({"weights": [0.0] * 3}, {"weights": [float("nan")] * hidden}, {"scale": [0.0] * hidden}):

@@ -86,12 +86,13 @@ class Retouch:
         return Status.RUNNING
 
     def _stay_estimator(self):
-        """The run's estimator if it can judge a re-gripped object (it reads the pads or the
-        motion capture; an F/T-only one cannot: the table carries the object), else None."""
+        """The run's estimator, in its coarse form (standing or fallen is a question of ~0.7 rad, see
+        ``Estimator.coarse``), if it can judge a re-gripped object (it reads the pads or the motion
+        capture; an F/T-only one cannot: the table carries the object), else None."""
         est = self.trusted_estimator()
         if est is None or not (est.needs_tactile or est.needs_mocap):
             return None
-        return est
+        return est.coarse()
 
     def _pad_change(self, tactile) -> np.ndarray:
         """Each pad's mean reading above its free-air reference at the contact (2,)."""
