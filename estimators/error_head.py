@@ -75,3 +75,25 @@ def fit_error_head(feats: np.ndarray, errors: np.ndarray, bound: float = ERROR_B
         if np.max(np.abs(step)) < 1e-8:
             break
     return ErrorHead(bound, mean, scale, w[:-1], float(w[-1]))
+
+
+def held_out_errors(net, tactile: np.ndarray | None, wrench: np.ndarray | None, R_WG: np.ndarray, z_gt_W: np.ndarray,
+                    batch: int = 512) -> tuple[np.ndarray, np.ndarray]:
+    """Features (N, hidden) and angular errors (N,) rad of ``net`` (an
+    ``estimators.inference.NumpyPlacingNet``) on samples it was not trained on: tactile (N, 2, rows,
+    columns) or None, wrench (N, 6) in G or None, R_WG (N, 3, 3), true placing normals z_gt_W (N, 3)
+    in W. The error is the paper's metric, as in training."""
+    n = len(R_WG)
+    feats, errors = [], []
+    for i in range(0, n, batch):
+        t = None if tactile is None else np.asarray(tactile[i : i + batch], dtype=np.float32)
+        w = None if wrench is None else np.asarray(wrench[i : i + batch], dtype=np.float32)
+        f = net.features(t, w)
+        z_est = np.einsum("bij,bj->bi", np.asarray(R_WG[i : i + batch], dtype=float), net.rotation(f)[:, :, 2].astype(float))
+        z = np.asarray(z_gt_W[i : i + batch], dtype=float)
+        z = z / np.linalg.norm(z, axis=1, keepdims=True)
+        cross = np.linalg.norm(np.cross(z_est, z), axis=1)
+        feats.append(f.astype(float))
+        errors.append(np.arctan2(cross, np.einsum("bi,bi->b", z_est, z)))
+    return np.concatenate(feats), np.concatenate(errors)
+

@@ -49,15 +49,37 @@ def save_model(net, path: str | Path, meta: dict, layout: PadLayout, sensor: dic
         **meta, "variant": net.variant, "stride": net.stride, "hidden": net.hidden,
         "input_shape": list(layout.shape), "sensor": sensor,
     }
+    return _write(path, full, {k: v.detach().cpu().numpy() for k, v in net.state_dict().items()})
+
+
+def _write(path: Path, meta: dict, weights: dict[str, np.ndarray]) -> Path:
+    """The archive, atomically: a temporary file beside ``path``, then a rename."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        arrays = {f"{WEIGHT_PREFIX}{k}": v.detach().cpu().numpy() for k, v in net.state_dict().items()}
+        arrays = {f"{WEIGHT_PREFIX}{k}": v for k, v in weights.items()}
         with open(tmp, "wb") as f:
-            np.savez(f, format=np.array(MODEL_FORMAT), meta=np.array(json.dumps(full)), **arrays)
+            np.savez(f, format=np.array(MODEL_FORMAT), meta=np.array(json.dumps(meta)), **arrays)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def with_error_head(path: str | Path, out: str | Path, head: ErrorHead, fitted_on: dict) -> Path:
+    """Copy the model file ``path`` to ``out`` (may be the same file) with ``head`` as its error head;
+    ``fitted_on`` (JSON-serialisable: dataset, samples) is recorded beside it. The weights are
+    copied unchanged; the result is loaded back and checked before this returns."""
+    path, out = Path(path), Path(out)
+    net, meta = load_model(path)
+    with np.load(path, allow_pickle=False) as blob:
+        weights = {k[len(WEIGHT_PREFIX):]: blob[k] for k in blob.files if k.startswith(WEIGHT_PREFIX)}
+    meta = {k: v for k, v in meta.items() if not k.startswith("_")}
+    meta["error_head"] = head.as_dict()
+    meta["error_head_fitted_on"] = fitted_on
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _write(out, meta, weights)
+    load_model(out, net.variant)
+    return out
 
 
 def _check_meta(meta, path: Path, variant: str | None) -> tuple[str, int, int, PadLayout, ErrorHead | None]:

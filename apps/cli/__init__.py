@@ -1,4 +1,4 @@
-"""``place-by-touch``: simulate, collect, train, calibrate, evaluate, inject faults, run over ROS 2.
+"""``place-by-touch``: simulate, collect, train (and fit error heads), calibrate, evaluate, inject faults, run over ROS 2.
 
 Every subcommand lives in its own module and imports its heavy dependencies (torch, pybullet,
 rclpy) only when it runs, so ``--help`` is instant. A user error is one ``error:`` line naming the
@@ -14,10 +14,10 @@ import os
 import sys
 from collections.abc import Sequence
 
-from apps.cli import calibrate, collect, demo, evaluate, faults, ros, train
+from apps.cli import calibrate, collect, demo, evaluate, faults, fit_head, ros, train
 from apps.cli.common import UserError
 
-COMMANDS = (demo, collect, train, calibrate, evaluate, faults, ros)
+COMMANDS = (demo, collect, train, fit_head, calibrate, evaluate, faults, ros)
 
 
 class _Parser(argparse.ArgumentParser):
