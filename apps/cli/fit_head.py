@@ -25,7 +25,6 @@ def add_parser(sub) -> None:
 
 
 def run(a: argparse.Namespace) -> int:
-
     from estimators.error_head import ERROR_BOUND, fit_error_head, held_out_errors
     from estimators.model_io import MODEL_SUFFIX, ModelFileError, load_model, with_error_head
     from sim_harness.dataset import DatasetError, load_dataset
