@@ -33,3 +33,24 @@ def test_a_ci_sized_fault_campaign_has_no_unsafe_outcome_and_codes_every_failure
         else:
             assert r["tree_status"] == "FAILURE" and r["failure_code"], r
     assert "unsafe" in (tmp_path / "report.md").read_text()
+
+
+def test_a_behaviours_logged_traceback_goes_to_stderr_as_one_line_under_the_cli(monkeypatch, capsys):
+    """Episode 12 of the seed-0 campaign injects an estimator exception: the behaviour logs it as a
+    bug. Under the CLI's logging (``quiet_logging``) stdout stays free for the one JSON object and
+    stderr gets one line naming the exception, no traceback."""
+    import py_trees
+
+    from apps.cli.common import quiet_logging
+    from sim_harness.campaign import CampaignSetup, run_campaign_episode
+
+    for name in ("logerror", "logfatal"):
+        monkeypatch.setattr(py_trees.console, name, getattr(py_trees.console, name))
+    monkeypatch.setattr(py_trees.logging, "level", py_trees.logging.level)
+    quiet_logging()
+    row = run_campaign_episode((12, 0, CampaignSetup()))
+    assert row["fault"] == "estimator_exception" and row["failure_code"] == "internal_error", row
+    out, err = capsys.readouterr()
+    assert "[ERROR]" not in out and "Traceback" not in out + err
+    errors = [line for line in err.splitlines() if line.startswith("[ERROR]")]
+    assert errors and all("RuntimeError: injected estimator exception" in line for line in errors), err

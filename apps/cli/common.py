@@ -110,10 +110,23 @@ def say(args) -> callable:
 
 
 def quiet_logging() -> None:
-    """py_trees' console logger writes warnings to stdout: route them to stderr (PITFALLS)."""
+    """py_trees' console logger prints to stdout (PITFALLS), which ``--json`` keeps for one object:
+    only errors are logged, to stderr, one line each (a behaviour logs a bug's traceback; the
+    episode's result keeps the failure code and message). Worker processes forked after this
+    call inherit it."""
     import py_trees
 
     py_trees.logging.level = py_trees.logging.Level.ERROR
+    py_trees.console.logerror = py_trees.console.logfatal = _log_line
+
+
+def _log_line(message: str) -> None:
+    """``[ERROR] <behaviour> : <last line>``: a traceback shortened to the exception it ends with."""
+    lines = [line for line in str(message).splitlines() if line.strip()]
+    if not lines:
+        return
+    head, sep, _ = lines[0].partition("Traceback (most recent call last):")
+    print(f"[ERROR] {head}{lines[-1].strip()}" if sep else f"[ERROR] {lines[0]}", file=sys.stderr)
 
 
 def add_robot_args(p, sensor: bool = True) -> None:
