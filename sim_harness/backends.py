@@ -6,7 +6,7 @@ killed, or it raised past the task's own handler) comes back as ``(index, TaskFa
 ``retries`` further attempts: never lost, never silently dropped.
 
 * :class:`LocalBackend` (default): with one worker, inline; else a ``ProcessPoolExecutor`` whose
-  workers are forked after the heavy modules (torch, pybullet, pinocchio, the shipped models) were
+  workers are forked after the heavy modules (pybullet, pinocchio, toppra, the estimators) were
   imported in the parent, and live for the whole run. A killed worker breaks the pool: the tasks
   that were in flight are retried in a fresh pool, then reported as failures.
 * :class:`RayBackend` (``pip install place-by-touch[ray]``): one Ray task per item with
@@ -35,22 +35,18 @@ class TaskFailure:
 
 
 def preload() -> None:
-    """Import what every simulation task needs, once, before workers are forked."""
+    """Import what every simulation task needs, once, before workers are forked. Not torch: the
+    network runs in numpy (docs/design.md 18) and no task trains; importing it cost every run
+    ~3 s and ~235 MB per process (measured, `/usr/bin/time` of this function with and without)."""
     import pinocchio  # noqa: F401
     import toppra  # noqa: F401
-    import torch
 
     import estimators.learned  # noqa: F401
     import sim_harness.pb  # noqa: F401
 
-    torch.set_num_threads(1)
-
 
 def _worker_init() -> None:
-    import torch
-
-    torch.set_num_threads(1)
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")  # for anything a task starts
 
 
 class LocalBackend:

@@ -106,3 +106,12 @@ def test_a_two_node_loopback_cluster_runs_the_evaluation(tmp_path):
     finally:
         subprocess.run([ray_cli, "stop", "--force"], capture_output=True, env=env, timeout=120)
         shutil.rmtree(temp, ignore_errors=True)
+
+
+def test_the_workers_preload_imports_no_torch():
+    """Tasks estimate with the numpy network; torch in the preload cost ~3 s and ~235 MB per run."""
+    import subprocess
+
+    code = "import sys; from sim_harness.backends import preload; preload(); print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "False", out.stderr[-500:]
