@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+MAX_ERROR_PROBABILITY = 0.5  # the estimator's default refusal level (estimators.learned)
 ERROR_BOUND = 0.2  # rad: an estimate this far off tips a 5 x 5 x 19 cm box (tips beyond ~0.26 rad)
 L2 = 1e-2  # ridge penalty of the logistic fit (on standardised features)
 ITERATIONS = 50  # Newton steps (converges in < 20 on 2,880 x 128)

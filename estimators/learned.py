@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from estimators.base import Estimator
+from estimators.error_head import MAX_ERROR_PROBABILITY
 from estimators.model_io import default_model_path, load_model
 from estimators.plausibility import PatternBounds
 from estimators.types import Estimate, Observation, Status, has_contact, invalid, validate
@@ -31,7 +32,7 @@ class NetworkEstimator(Estimator):
     estimate whose probability of being off by more than the head's bound exceeds this is refused."""
 
     def __init__(self, variant: str = "tactile", model: str | Path | None = None, contact_threshold: float = 0.02,
-                 max_coverage: float = 0.9, check_plausibility: bool = True, max_error_probability: float = 0.5):
+                 max_coverage: float = 0.9, check_plausibility: bool = True, max_error_probability: float = MAX_ERROR_PROBABILITY):
         if not 0.0 < max_error_probability <= 1.0:
             raise ValueError(f"max_error_probability must lie in (0, 1], got {max_error_probability}")
         self.name = variant

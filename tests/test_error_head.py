@@ -99,7 +99,7 @@ def test_fit_head_cli_gives_a_model_a_head_on_fresh_data_and_refuses_its_trainin
     out = tmp_path / "with_head.npz"
     assert main(["fit-head", "--model", str(path), "--data", str(data), "--out", str(out), "--json"]) == 0
     stats = json.loads(capsys.readouterr().out)
-    assert abs(stats["share_above_bound"] - 0.5) < 1e-9 and stats["refused_at_0.5"] > 0.3
+    assert abs(stats["share_above_bound"] - 0.5) < 1e-9 and stats["share_refused"] > 0.3
     net2, meta2 = load_model(out)
     assert isinstance(meta2["_error_head"], ErrorHead) and meta2["error_head_fitted_on"]["seed"] == 3
     for k, w in net.w.items():  # the weights are copied unchanged

@@ -25,7 +25,12 @@ def add_parser(sub) -> None:
 
 
 def run(a: argparse.Namespace) -> int:
-    from estimators.error_head import ERROR_BOUND, fit_error_head, held_out_errors
+    from estimators.error_head import (
+        ERROR_BOUND,
+        MAX_ERROR_PROBABILITY,
+        fit_error_head,
+        held_out_errors,
+    )
     from estimators.model_io import MODEL_SUFFIX, ModelFileError, load_model, with_error_head
     from sim_harness.dataset import DatasetError, load_dataset
 
@@ -55,13 +60,13 @@ def run(a: argparse.Namespace) -> int:
         raise UserError(f"argument --data: {large} of {len(errors)} estimates are off by more than {ERROR_BOUND} rad: "
                         f"the head needs at least {MIN_EACH} on each side", "bad_input")
     head = fit_error_head(feats, errors)
-    refused = head.probability(feats) > 0.5
+    refused = head.probability(feats) > MAX_ERROR_PROBABILITY
     fitted_on = {"path": str(a.data), "seed": ds.meta.get("seed"), "samples": len(ds), "objects": sorted(set(ds.objects))}
     with_error_head(a.model, a.out, head, fitted_on)
     stats = {
         "model": str(a.model), "out": str(a.out), "variant": net.variant, "samples": len(ds),
         "mean_error": float(errors.mean()), "share_above_bound": large / len(errors), "bound": ERROR_BOUND,
-        "refused_at_0.5": float(refused.mean()),
+        "max_error_probability": MAX_ERROR_PROBABILITY, "share_refused": float(refused.mean()),
         "mean_error_kept": float(errors[~refused].mean()) if (~refused).any() else None,
         "mean_error_refused": float(errors[refused].mean()) if refused.any() else None,
     }
