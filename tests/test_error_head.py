@@ -63,10 +63,14 @@ def test_estimator_refuses_what_its_head_calls_ambiguous_and_model_files_check_t
             load_model(bad)
 
 
-def test_shipped_tactile_model_has_an_error_head():
-    _, meta = load_model(default_model_path("tactile"))
-    head = ErrorHead.from_dict(meta["error_head"])
-    assert head.bound == ERROR_BOUND and head.weights.shape == (meta["hidden"],)
+def test_shipped_tactile_models_have_an_error_head():
+    from place_skill.robot_profile import load_robot_profile
+
+    panda = load_robot_profile("panda").estimator_kwargs()["tactile"]["model"]
+    for path in (default_model_path("tactile"), panda):
+        _, meta = load_model(path)
+        head = ErrorHead.from_dict(meta["error_head"])
+        assert head.bound == ERROR_BOUND and head.weights.shape == (meta["hidden"],), path
 
 
 def _dataset_for(net, tmp_path, seed, n=400):
