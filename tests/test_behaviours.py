@@ -498,3 +498,41 @@ def test_a_tactile_dropout_while_re_touching_fails_as_a_dropout_holding_the_obje
     e = error()
     assert e.code.value == "sensor_dropout" and e.phase == "release", e
     assert not result().success and robot.closed >= 1
+
+
+def test_the_re_touch_asks_the_estimators_coarse_form(monkeypatch):
+    """A fine check that refuses the re-gripped object (as the network's error head does with the
+    table under it) does not stop the re-touch: standing or fallen is asked of ``coarse()``."""
+    import copy
+    import dataclasses
+
+    import estimators.registry as reg
+    from estimators.linefit import PCAEstimator
+    from estimators.types import Status as EstStatus
+
+    class Fussy(PCAEstimator):
+        regripped = False
+        fine = True
+
+        def _estimate(self, obs):
+            e = super()._estimate(obs)
+            if self.fine and self.regripped:
+                return dataclasses.replace(e, status=EstStatus.LOW_CONFIDENCE, reason="fine check refuses")
+            return e
+
+        def coarse(self):
+            twin = copy.copy(self)
+            twin.fine = False
+            return twin
+
+    est = Fussy()
+    monkeypatch.setitem(reg._registered, "fussy_pca", lambda **kw: est)
+
+    class Regripped(FakeRobot):
+        def close_gripper(self):
+            super().close_gripper()
+            est.regripped = True
+
+    robot = Regripped(theta=0.5, contact_height=CONTACT)
+    assert tick_until_done(build(robot, estimator="fussy_pca"), robot) is Status.SUCCESS, error()
+    assert robot.closed == 1 and result().stay_tilt < 0.1
