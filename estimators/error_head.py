@@ -97,4 +97,3 @@ def held_out_errors(net, tactile: np.ndarray | None, wrench: np.ndarray | None, 
         feats.append(f.astype(float))
         errors.append(np.arctan2(cross, np.einsum("bi,bi->b", z_est, z)))
     return np.concatenate(feats), np.concatenate(errors)
-

@@ -70,9 +70,7 @@ def with_error_head(path: str | Path, out: str | Path, head: ErrorHead, fitted_o
     ``fitted_on`` (JSON-serialisable: dataset, samples) is recorded beside it. The weights are
     copied unchanged; the result is loaded back and checked before this returns."""
     path, out = Path(path), Path(out)
-    net, meta = load_model(path)
-    with np.load(path, allow_pickle=False) as blob:
-        weights = {k[len(WEIGHT_PREFIX):]: blob[k] for k in blob.files if k.startswith(WEIGHT_PREFIX)}
+    net, meta, weights = _read(path, None)
     meta = {k: v for k, v in meta.items() if not k.startswith("_")}
     meta["error_head"] = head.as_dict()
     meta["error_head_fitted_on"] = fitted_on
@@ -128,6 +126,12 @@ def _check_meta(meta, path: Path, variant: str | None) -> tuple[str, int, int, P
 
 def load_model(path: str | Path, variant: str | None = None) -> tuple[NumpyPlacingNet, dict]:
     """Load a model file; with ``variant`` given, refuse a model of another variant."""
+    net, meta, _ = _read(path, variant)
+    return net, meta
+
+
+def _read(path: str | Path, variant: str | None) -> tuple[NumpyPlacingNet, dict, dict[str, np.ndarray]]:
+    """:func:`load_model`, plus the weights exactly as stored (name -> array)."""
     path = Path(path)
     if not path.is_file():
         raise ModelFileError(f"{path}: model file not found")
@@ -159,4 +163,4 @@ def load_model(path: str | Path, variant: str | None = None) -> tuple[NumpyPlaci
     meta = dict(meta)
     meta["_layout"] = layout
     meta["_error_head"] = head  # parsed and checked above (None: the model has none)
-    return net, meta
+    return net, meta, weights
