@@ -201,11 +201,14 @@ def test_cancel_mid_descent_answers_canceled_and_stops_the_arm(ros_env):
     after = [z for t, _, z in seen["q"] if t > seen["cancel_t"] + 0.3]
     assert after and max(after) - min(after) < 1e-3  # the torso stands still after the cancel
     # ... and stopped descending within 50 ms of simulated time of the cancel request (the joint
-    # states' stamps, 10 ms apart). The hold targets the last joint state the skill had received,
-    # which can be one state old: the torso may then move back up by one state's worth of descent
-    # while the hold interpolates (HOLD_TIME), and comes to rest there.
+    # states' stamps, 10 ms apart). The hold targets the last joint state the skill had received
+    # (RosRobot.stop), which can be one state older than this client's: while the hold interpolates
+    # (HOLD_TIME) the torso moves back up by what it descended between that state and the stop, and
+    # comes to rest there, no higher than where it was at the request (plus one state's descent).
+    # On a slow host the stop can take two states (CI: 20 ms, 0.30 mm back at 15 mm/s).
     t_c = seen["cancel_sim"]
     states = [(ts, z) for _, ts, z in seen["q"]]
+    z_c = next(z for ts, z in reversed(states) if ts <= t_c)  # the last state seen at the request
     before = [(ts, z) for ts, z in states if t_c - 0.2 <= ts <= t_c]
     speed = abs(before[-1][1] - before[0][1]) / (before[-1][0] - before[0][0])
     assert speed > 0.005  # was descending (m/s)
@@ -217,7 +220,7 @@ def test_cancel_mid_descent_answers_canceled_and_stops_the_arm(ros_env):
     print(f"cancel: the torso stopped descending {1000 * (stopped_at - t_c):.0f} ms and was at rest "
           f"{1000 * (still_at - t_c):.0f} ms of sim time after the request (moved back {1000 * (final - lowest):.2f} mm)")
     assert stopped_at - t_c < 0.05, stopped_at - t_c
-    assert final - lowest <= speed * 0.011 + STILL, (final - lowest, speed)  # back by at most one joint state's descent
+    assert final <= z_c + speed * 0.011 + STILL, (final - z_c, speed)  # back no higher than at the request
     assert still_at - t_c < 0.05 + HOLD_TIME + 0.03, still_at - t_c
     assert not judge(node)["on_table"]  # cancelled in the air: still held
 
