@@ -11,7 +11,7 @@ from motion.errors import (
     MotionError,
     ParameterisationError,
 )
-from motion.rotation import angular_error, corrective_rotation
+from motion.rotation import angular_error, corrective_rotation, normal_error
 
 __all__ = [
     "IKNotConvergedError",
@@ -21,4 +21,5 @@ __all__ = [
     "ParameterisationError",
     "angular_error",
     "corrective_rotation",
+    "normal_error",
 ]

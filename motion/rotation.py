@@ -85,5 +85,11 @@ def corrective_rotation(z_p_G: np.ndarray, R_WG: np.ndarray) -> np.ndarray:
 
 def angular_error(R_WG: np.ndarray, R_GO: np.ndarray, z_gt_W: np.ndarray) -> float:
     """The paper's metric: arccos(clip((R^W_G R^G_O' z) . z_gt, -1, 1)) in rad."""
-    z_est = np.asarray(R_WG) @ np.asarray(R_GO) @ Z
+    return normal_error(R_WG, np.asarray(R_GO) @ Z, z_gt_W)
+
+
+def normal_error(R_WG: np.ndarray, z_p_G: np.ndarray, z_gt_W: np.ndarray) -> float:
+    """The same metric from an estimated placing normal ``z_p_G`` in G: the angle (rad) between
+    R^W_G z_p_G and the true normal ``z_gt_W`` in W (normalised here)."""
+    z_est = np.asarray(R_WG) @ np.asarray(z_p_G)
     return float(np.arccos(np.clip(z_est @ _unit(z_gt_W, "z_gt_W"), -1.0, 1.0)))

@@ -11,9 +11,10 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from py_trees.common import Status
 
+from motion.rotation import normal_error
 from place_skill.ports import read, read_result
 from sim_harness.harness import SimHarness
-from sim_harness.judge import REST_SPEED, angular_error, judge
+from sim_harness.judge import REST_SPEED, judge
 from sim_harness.objects import ObjectSpec
 from sim_harness.perturb import perturbed
 from sim_harness.robot import PybulletRobot
@@ -66,7 +67,7 @@ class _GroundTruth:
             return
         e, obs = read(self.ns, "estimate"), read(self.ns, "observation")
         if e is not None and e.R_GO is not None and obs is not None and self.world.object is not None:
-            self.error = angular_error(obs.R_WG, e.z_p_G, self.world.placing_normal_W())
+            self.error = normal_error(obs.R_WG, e.z_p_G, self.world.placing_normal_W())
 
 
 def run_episode(

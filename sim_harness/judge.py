@@ -1,8 +1,8 @@
-"""Physics verdicts and ground-truth scoring: what only the simulator can know.
+"""Physics verdicts: what only the simulator can know.
 
 ``judge`` says whether the object rests upright on the table (DESIGN.md section 5): placing normal
 within ``UPRIGHT_TOLERANCE`` of +z_W, origin at the expected rest height, nearly still, touching no
-gripper link. ``angular_error`` scores an estimate against the ground-truth placing normal.
+gripper link. (Estimates are scored by ``motion.rotation.normal_error``.)
 """
 
 from __future__ import annotations
@@ -48,7 +48,3 @@ def judge(world: SimWorld) -> PhysicsVerdict:
     speed = float(np.linalg.norm(v) + 0.05 * np.linalg.norm(w))
     return PhysicsVerdict(tilt < UPRIGHT_TOLERANCE, tilt, height_error, speed, touching, on_table)
 
-
-def angular_error(R_WG: np.ndarray, z_p_G: np.ndarray, z_gt_W: np.ndarray) -> float:
-    """The paper's metric: angle (rad) between the estimated and the true placing normal in W."""
-    return float(np.arccos(np.clip((np.asarray(R_WG) @ np.asarray(z_p_G)) @ np.asarray(z_gt_W), -1, 1)))

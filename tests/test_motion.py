@@ -16,7 +16,15 @@ from motion.errors import (
     LimitsViolatedError,
     ParameterisationError,
 )
-from motion.rotation import Z, axis_angle, corrective_rotation, is_rotation, rotation_to_axis_angle
+from motion.rotation import (
+    Z,
+    angular_error,
+    axis_angle,
+    corrective_rotation,
+    is_rotation,
+    normal_error,
+    rotation_to_axis_angle,
+)
 from motion.trajectory import JointTrajectory, time_parameterise
 
 unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 0.1)
@@ -48,6 +56,16 @@ def test_correction_is_invariant_to_the_gripper_yaw_in_world(zp, a, yaw):
     R1 = corrective_rotation(np.asarray(zp), R_WG)
     R2 = corrective_rotation(np.asarray(zp), _R([0, 0, 1], yaw) @ R_WG)
     assert np.allclose(R1, R2, atol=1e-8)
+
+
+def test_the_error_metric_is_the_angle_between_the_normals_in_the_world():
+    R_WG = axis_angle([0.0, 0.0, 1.0], 0.7)  # yaw of G in W: does not change the angle to z_W
+    R_GO = axis_angle([1.0, 0.0, 0.0], 0.3)
+    assert angular_error(R_WG, R_GO, Z) == pytest.approx(0.3, abs=1e-12)
+    assert normal_error(R_WG, R_GO @ Z, 2.5 * Z) == pytest.approx(0.3, abs=1e-12)  # z_gt normalised
+    assert normal_error(R_WG, -Z, Z) == pytest.approx(np.pi, abs=1e-6)
+    with pytest.raises(ValueError):
+        normal_error(R_WG, Z, np.zeros(3))
 
 
 def test_parallel_and_antiparallel_cases():

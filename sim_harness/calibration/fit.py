@@ -19,6 +19,7 @@ import numpy as np
 from estimators.linefit import PCAEstimator
 from estimators.sensor_profile import SensorProfile
 from estimators.types import Observation
+from motion.rotation import normal_error
 from sim_harness.calibration.compare import Grasp, render, statistics_of
 from sim_harness.calibration.statistics import STATISTICS
 from sim_harness.materials import Material, material
@@ -46,7 +47,7 @@ def pca_error(grasps: Sequence[Grasp], images: Sequence[np.ndarray], profile: Se
     errs = []
     for g, im in zip(grasps, images, strict=True):
         e = pca.estimate(Observation(im, g.R_WG, layout=profile.layout))
-        errs.append(np.pi / 2 if e.R_GO is None else float(np.arccos(np.clip((g.R_WG @ e.z_p_G) @ g.z_gt, -1, 1))))
+        errs.append(np.pi / 2 if e.R_GO is None else normal_error(g.R_WG, e.z_p_G, g.z_gt))
     return float(np.mean(errs))
 
 
