@@ -500,6 +500,77 @@ def test_a_tactile_dropout_while_re_touching_fails_as_a_dropout_holding_the_obje
     assert not result().success and robot.closed >= 1
 
 
+def _wrench_reading_pca(refuse_regripped: bool):
+    """A PCA that also reads the wrench and, once the fingers closed again, refuses the re-gripped
+    object even in its coarse form (as the tactile + F/T network does: the stored free-air wrench
+    with the table under the object is unlike its training data)."""
+    import dataclasses
+
+    from estimators.linefit import PCAEstimator
+    from estimators.types import Status as EstStatus
+
+    class WrenchReading(PCAEstimator):
+        needs_wrench = True
+        regripped = False
+
+        def _estimate(self, obs):
+            e = super()._estimate(obs)
+            if refuse_regripped and self.regripped:
+                return dataclasses.replace(e, status=EstStatus.LOW_CONFIDENCE, reason="input unlike the training data")
+            return e
+
+    return WrenchReading()
+
+
+class _Regripped(FakeRobot):
+    def __init__(self, est, **kw):
+        super().__init__(**kw)
+        self.est = est
+
+    def close_gripper(self):
+        super().close_gripper()
+        self.est.regripped = True
+
+
+def test_a_run_on_tactile_and_wrench_has_the_pads_alone_judge_the_re_gripped_object(monkeypatch):
+    """With the table carrying the object the wrench says nothing about it: the re-touch asks the
+    pads-only estimator (``STAND_JUDGE``), which sees it standing; fails when the re-touch asks
+    the run's estimator (it refuses the re-gripped object: placement_unconfirmed)."""
+    import estimators.registry as reg
+    from estimators.linefit import PCAEstimator
+    from place_skill.behaviours.retouch import STAND_JUDGE
+
+    est = _wrench_reading_pca(refuse_regripped=True)
+    judge = PCAEstimator()
+    asked = []
+    judge._estimate = lambda obs, f=judge._estimate: asked.append(obs.wrench) or f(obs)
+    monkeypatch.setitem(reg._registered, "pca_ft", lambda **kw: est)
+    monkeypatch.setitem(reg._registered, STAND_JUDGE, lambda **kw: judge)
+    robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
+    assert tick_until_done(build(robot, estimator="pca_ft"), robot) is Status.SUCCESS, error()
+    assert robot.closed == 1 and result().stay_tilt < 0.1
+    assert asked and all(w is None for w in asked)  # the judge was asked, and its frames carry no wrench
+
+
+def test_without_a_pads_only_estimator_the_re_touch_asks_the_runs_own(monkeypatch):
+    """No pads-only estimator to load (a robot without a tactile model): the run's estimator
+    judges, and its refusal of the re-gripped object is a safe placement_unconfirmed."""
+    import estimators.registry as reg
+    from place_skill.behaviours.retouch import STAND_JUDGE
+
+    def missing(**kw):
+        raise FileNotFoundError("no tactile model for this robot")
+
+    est = _wrench_reading_pca(refuse_regripped=True)
+    monkeypatch.setitem(reg._registered, "pca_ft", lambda **kw: est)
+    monkeypatch.setitem(reg._registered, STAND_JUDGE, missing)
+    robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
+    assert tick_until_done(build(robot, estimator="pca_ft"), robot) is Status.FAILURE
+    e = error()
+    assert e.code.value == "placement_unconfirmed" and e.phase == "release" and "low_confidence" in e.message, e
+    assert not result().success and robot.closed == 1 and robot.opened_at is None  # held again
+
+
 def test_the_re_touch_asks_the_estimators_coarse_form(monkeypatch):
     """A fine check that refuses the re-gripped object (as the network's error head does with the
     table under it) does not stop the re-touch: standing or fallen is asked of ``coarse()``."""

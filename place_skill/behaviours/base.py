@@ -17,6 +17,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Access, Status
 
+import estimators
 from estimators.base import Estimator
 from place_skill.config import DEFAULT_NAMESPACE, PlaceConfig
 from place_skill.errors import Failure, FailureCode, from_exception
@@ -159,6 +160,15 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         if state is not MotionState.DONE:
             return self.fail(FailureCode.MOTION_FAILED, f"{what} {state.value}: {why}")
         return None
+
+    def load_estimator(self, name: str) -> Estimator:
+        """The estimator called ``name`` with the config's keyword arguments for it (the robot's
+        model files), loaded once and shared by the phases. Raises what ``estimators.create`` raises."""
+        kwargs = self.config.estimator_kwargs.get(name, {})
+        key = f"{name}:{sorted(kwargs.items())}"
+        if key not in self._cache:
+            self._cache[key] = estimators.create(name, **kwargs)
+        return self._cache[key]
 
     def trusted_estimator(self) -> Estimator | None:
         """The loaded estimator that made the blackboard's estimate, if that estimate is trusted

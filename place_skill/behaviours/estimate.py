@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 from py_trees.common import Status
 
-import estimators
 from estimators.types import Observation
 from estimators.types import Status as EstStatus
 from estimators.window import window_estimate
@@ -38,16 +37,9 @@ class EstimatePlacingNormal(PhaseBehaviour):
         name = self.param("estimator")
         if validate_parameter("estimator", name) is None:
             try:
-                self._estimator(name)
+                self.load_estimator(name)
             except Exception as exc:
                 self.logger.warning(f"estimator {name!r} could not be loaded at setup: {exc}")
-
-    def _estimator(self, name: str) -> estimators.Estimator:
-        kwargs = self.config.estimator_kwargs.get(name, {})
-        key = f"{name}:{sorted(kwargs.items())}"
-        if key not in self._cache:
-            self._cache[key] = estimators.create(name, **kwargs)
-        return self._cache[key]
 
     def _max_descent_speed(self) -> float:
         m = self.robot.kinematics
@@ -66,7 +58,7 @@ class EstimatePlacingNormal(PhaseBehaviour):
                 self._error = (FailureCode.UNKNOWN_ESTIMATOR if k == "estimator" else FailureCode.BAD_PARAMETER, why)
                 return
         try:
-            self._est = self._estimator(self.param("estimator"))
+            self._est = self.load_estimator(self.param("estimator"))
         except Exception as exc:  # e.g. a missing or mismatched model file
             self._error = (FailureCode.INVALID_INPUT, f"estimator {self.param('estimator')!r} could not be created: {exc}")
 
