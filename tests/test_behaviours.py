@@ -333,9 +333,17 @@ def test_a_slip_during_the_descent_fails_and_stops():
     assert robot.stops >= 1 and robot.opened_at is None
 
 
-def test_a_slip_during_the_alignment_fails_before_the_descent():
+@pytest.mark.parametrize("estimator", ["pca", "pca_ft"])
+def test_a_slip_during_the_alignment_fails_before_the_descent(estimator, monkeypatch):
+    """Also for an estimator that reads the wrench (pca_ft): the pads-only judge sees the slip."""
+    import estimators.registry as reg
+    from estimators.linefit import PCAEstimator
+    from place_skill.behaviours.base import PADS_JUDGE
+
+    monkeypatch.setitem(reg._registered, "pca_ft", lambda **kw: _wrench_reading_pca(refuse_regripped=False))
+    monkeypatch.setitem(reg._registered, PADS_JUDGE, lambda **kw: PCAEstimator())
     robot = FakeRobot(contact_height=CONTACT)
-    root = build(robot)
+    root = build(robot, estimator=estimator)
     for _ in range(3000):
         root.tick_once()
         if len(robot.executed) == 1:
@@ -344,6 +352,42 @@ def test_a_slip_during_the_alignment_fails_before_the_descent():
         robot.advance(0.01)
     assert tick_until_done(root, robot) is Status.FAILURE
     assert error().code.value == "object_slipped" and error().phase == "align" and len(robot.executed) == 1
+
+
+def test_a_wrench_reading_estimate_that_turns_with_the_wrist_is_no_slip(monkeypatch):
+    """The alignment turns the wrist and with it the wrench: an estimator that reads both can
+    change its answer where the object did not move. The pads-only judge compares the pads and
+    lets the placing go on; fails when the slip check asks the run's estimator (object_slipped)."""
+    import dataclasses
+
+    import estimators.registry as reg
+    from estimators.linefit import PCAEstimator
+    from motion.rotation import axis_angle
+    from place_skill.behaviours.base import PADS_JUDGE
+
+    est = _wrench_reading_pca(refuse_regripped=False)
+    first = est._estimate
+
+    def turned_by_the_wrench(obs):
+        e = first(obs)
+        if est.wrist_turned and e.R_GO is not None:  # 0.5 rad off once the wrench turned
+            return dataclasses.replace(e, R_GO=axis_angle([0.0, 1.0, 0.0], 0.5) @ e.R_GO)
+        return e
+
+    est.wrist_turned = False
+    est._estimate = turned_by_the_wrench
+    monkeypatch.setitem(reg._registered, "pca_ft", lambda **kw: est)
+    monkeypatch.setitem(reg._registered, PADS_JUDGE, lambda **kw: PCAEstimator())
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT)
+    root = build(robot, estimator="pca_ft")
+    for _ in range(3000):
+        root.tick_once()
+        if len(robot.executed) == 1:
+            est.wrist_turned = True
+            break
+        robot.advance(0.01)
+    assert tick_until_done(root, robot) is Status.SUCCESS, error()
+    assert result().success
 
 
 def test_verify_measures_a_tilt_and_pivots_it_flat():
@@ -534,18 +578,18 @@ class _Regripped(FakeRobot):
 
 def test_a_run_on_tactile_and_wrench_has_the_pads_alone_judge_the_re_gripped_object(monkeypatch):
     """With the table carrying the object the wrench says nothing about it: the re-touch asks the
-    pads-only estimator (``STAND_JUDGE``), which sees it standing; fails when the re-touch asks
+    pads-only estimator (``PADS_JUDGE``), which sees it standing; fails when the re-touch asks
     the run's estimator (it refuses the re-gripped object: placement_unconfirmed)."""
     import estimators.registry as reg
     from estimators.linefit import PCAEstimator
-    from place_skill.behaviours.retouch import STAND_JUDGE
+    from place_skill.behaviours.base import PADS_JUDGE
 
     est = _wrench_reading_pca(refuse_regripped=True)
     judge = PCAEstimator()
     asked = []
     judge._estimate = lambda obs, f=judge._estimate: asked.append(obs.wrench) or f(obs)
     monkeypatch.setitem(reg._registered, "pca_ft", lambda **kw: est)
-    monkeypatch.setitem(reg._registered, STAND_JUDGE, lambda **kw: judge)
+    monkeypatch.setitem(reg._registered, PADS_JUDGE, lambda **kw: judge)
     robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
     assert tick_until_done(build(robot, estimator="pca_ft"), robot) is Status.SUCCESS, error()
     assert robot.closed == 1 and result().stay_tilt < 0.1
@@ -556,14 +600,14 @@ def test_without_a_pads_only_estimator_the_re_touch_asks_the_runs_own(monkeypatc
     """No pads-only estimator to load (a robot without a tactile model): the run's estimator
     judges, and its refusal of the re-gripped object is a safe placement_unconfirmed."""
     import estimators.registry as reg
-    from place_skill.behaviours.retouch import STAND_JUDGE
+    from place_skill.behaviours.base import PADS_JUDGE
 
     def missing(**kw):
         raise FileNotFoundError("no tactile model for this robot")
 
     est = _wrench_reading_pca(refuse_regripped=True)
     monkeypatch.setitem(reg._registered, "pca_ft", lambda **kw: est)
-    monkeypatch.setitem(reg._registered, STAND_JUDGE, missing)
+    monkeypatch.setitem(reg._registered, PADS_JUDGE, missing)
     robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
     assert tick_until_done(build(robot, estimator="pca_ft"), robot) is Status.FAILURE
     e = error()

@@ -26,6 +26,8 @@ from place_skill.ports import PORTS, PlaceResult
 from place_skill.robot import MotionState, Robot, carried_load
 from place_skill.sensing import Refusal, StreamGuard
 
+PADS_JUDGE = "tactile"  # the pads-only estimator that judges for one that also reads the wrench (pads_judge)
+
 
 class PhaseBehaviour(py_trees.behaviour.Behaviour):
     """Base of the five phases. Subclasses set ``phase`` (a key of ``ports.PORTS``) and implement
@@ -169,6 +171,20 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         if key not in self._cache:
             self._cache[key] = estimators.create(name, **kwargs)
         return self._cache[key]
+
+    def pads_judge(self) -> Estimator | None:
+        """``PADS_JUDGE`` with the robot's model, if it loads and reads the pads alone (the robot's
+        layout), else None. It stands in for an estimator that reads the pads *and* the wrench
+        where only the pads can tell: a re-gripped object the table carries, and whether the
+        object moved in the hand while the alignment turned the wrist (and with it the wrench)."""
+        try:
+            judge = self.load_estimator(PADS_JUDGE)
+        except Exception as exc:  # no such model for this robot: the run's own estimator judges
+            self.logger.debug(f"no {PADS_JUDGE!r} estimator ({exc}): the run's estimator judges")
+            return None
+        if not judge.needs_tactile or judge.needs_wrench or judge.needs_mocap or judge.layout != self.robot.pad_layout:
+            return None
+        return judge
 
     def trusted_estimator(self) -> Estimator | None:
         """The loaded estimator that made the blackboard's estimate, if that estimate is trusted

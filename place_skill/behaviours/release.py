@@ -60,10 +60,10 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         self.unload_travel, self.unload_speed = unload_travel, unload_speed
 
     def setup(self, **kwargs) -> None:
-        """Also loads the re-touch's pads-only judge now (``retouch.STAND_JUDGE``, if this robot
-        has one), so a run whose estimator reads the wrench does not load it mid-release."""
+        """Also loads the re-touch's pads-only judge now (``pads_judge``, if this robot has one),
+        so a run whose estimator reads the wrench does not load it mid-release."""
         super().setup(**kwargs)
-        self._pads_judge()
+        self.pads_judge()
 
     def _start(self) -> None:
         self._stage = "unloading"

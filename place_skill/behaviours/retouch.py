@@ -17,7 +17,6 @@ RETOUCH_TIMEOUT = 1.5  # s the re-closing fingers have to find the object again 
 RETOUCH_SETTLE = 0.2  # s the fingers must have stood still (or the pads touched) before the verdict
 RETOUCH_TOLERANCE = 0.003  # m the re-closed fingers may stop narrower than they held the object
 STAY_FRAMES = 10  # frames of the re-gripped object the re-estimate takes its median over
-STAND_JUDGE = "tactile"  # the pads-only estimator that judges a re-gripped object for a run whose estimator also reads the wrench
 TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that counts as touching (no opening reported)
 
 
@@ -90,27 +89,16 @@ class Retouch:
         """The estimator that judges the re-gripped object, in its coarse form (standing or fallen is
         a question of ~0.7 rad, see ``Estimator.coarse``); None if there is none. The run's own, if
         it reads the pads or the motion capture (an F/T-only one cannot: the table carries the
-        object). One that reads the pads *and* the wrench is replaced by ``STAND_JUDGE`` (the
-        robot's pads-only network) where that loads: with the table carrying the object the wrench
-        says nothing about it, and the free-air wrench stored at the contact is a reading of another
-        moment (docs/design.md 20e)."""
+        object). One that reads the pads *and* the wrench is replaced by the robot's pads-only
+        network (``pads_judge``) where that loads: with the table carrying the object the wrench
+        says nothing about it, and the free-air wrench stored at the contact is a reading of
+        another moment (docs/design.md 20e)."""
         est = self.trusted_estimator()
         if est is None or not (est.needs_tactile or est.needs_mocap):
             return None
-        if est.needs_tactile and est.needs_wrench and (pads := self._pads_judge()) is not None:
+        if est.needs_tactile and est.needs_wrench and (pads := self.pads_judge()) is not None:
             return pads.coarse()
         return est.coarse()
-
-    def _pads_judge(self):
-        """``STAND_JUDGE`` with the robot's model, if it loads and reads the pads alone, else None."""
-        try:
-            judge = self.load_estimator(STAND_JUDGE)
-        except Exception as exc:  # no such model for this robot: the run's own estimator judges
-            self.logger.debug(f"no {STAND_JUDGE!r} estimator for the re-touch ({exc}): the run's estimator judges")
-            return None
-        if not judge.needs_tactile or judge.needs_wrench or judge.needs_mocap or judge.layout != self.robot.pad_layout:
-            return None
-        return judge
 
     def _pad_change(self, tactile) -> np.ndarray:
         """Each pad's mean reading above its free-air reference at the contact (2,)."""
