@@ -335,7 +335,8 @@ def test_a_slip_during_the_descent_fails_and_stops():
 
 @pytest.mark.parametrize("estimator", ["pca", "pca_ft"])
 def test_a_slip_during_the_alignment_fails_before_the_descent(estimator, monkeypatch):
-    """Also for an estimator that reads the wrench (pca_ft): the pads-only judge sees the slip."""
+    """Also for an estimator that reads the wrench too (pca_ft), with a pads-only judge loaded:
+    the slip check asks the run's estimator (docs/design.md 20e)."""
     import estimators.registry as reg
     from estimators.linefit import PCAEstimator
     from place_skill.behaviours.base import PADS_JUDGE
@@ -352,42 +353,6 @@ def test_a_slip_during_the_alignment_fails_before_the_descent(estimator, monkeyp
         robot.advance(0.01)
     assert tick_until_done(root, robot) is Status.FAILURE
     assert error().code.value == "object_slipped" and error().phase == "align" and len(robot.executed) == 1
-
-
-def test_a_wrench_reading_estimate_that_turns_with_the_wrist_is_no_slip(monkeypatch):
-    """The alignment turns the wrist and with it the wrench: an estimator that reads both can
-    change its answer where the object did not move. The pads-only judge compares the pads and
-    lets the placing go on; fails when the slip check asks the run's estimator (object_slipped)."""
-    import dataclasses
-
-    import estimators.registry as reg
-    from estimators.linefit import PCAEstimator
-    from motion.rotation import axis_angle
-    from place_skill.behaviours.base import PADS_JUDGE
-
-    est = _wrench_reading_pca(refuse_regripped=False)
-    first = est._estimate
-
-    def turned_by_the_wrench(obs):
-        e = first(obs)
-        if est.wrist_turned and e.R_GO is not None:  # 0.5 rad off once the wrench turned
-            return dataclasses.replace(e, R_GO=axis_angle([0.0, 1.0, 0.0], 0.5) @ e.R_GO)
-        return e
-
-    est.wrist_turned = False
-    est._estimate = turned_by_the_wrench
-    monkeypatch.setitem(reg._registered, "pca_ft", lambda **kw: est)
-    monkeypatch.setitem(reg._registered, PADS_JUDGE, lambda **kw: PCAEstimator())
-    robot = FakeRobot(theta=0.5, contact_height=CONTACT)
-    root = build(robot, estimator="pca_ft")
-    for _ in range(3000):
-        root.tick_once()
-        if len(robot.executed) == 1:
-            est.wrist_turned = True
-            break
-        robot.advance(0.01)
-    assert tick_until_done(root, robot) is Status.SUCCESS, error()
-    assert result().success
 
 
 def test_verify_measures_a_tilt_and_pivots_it_flat():

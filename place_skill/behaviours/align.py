@@ -129,35 +129,14 @@ class AlignObject(PhaseBehaviour):
         """Re-estimate on the settling window; a moved placing normal (in G) is a slip."""
         e = self.get("estimate")
         est = self._estimator
-        self.slip_angle = self._pads_slip_angle(e)
+        self.slip_angle = None
         usable = [o for o in self._after if est is None or not est.needs_mocap or o.mocap_R_WO is not None]
-        if self.slip_angle is None and est is not None and len(usable) >= 3:
+        if est is not None and len(usable) >= 3:
             again = window_estimate(est, usable, self.config.estimate_max_jump)
             if again.ok:
                 self.slip_angle = float(np.arccos(np.clip(again.z_p_G @ e.z_p_G, -1.0, 1.0)))
-        if self.slip_angle is not None and self.slip_angle > self.config.slip_threshold:
-            return self.fail(FailureCode.OBJECT_SLIPPED,
-                             f"the placing normal moved by {self.slip_angle:.2f} rad in the hand during the alignment (> {self.config.slip_threshold})")
+                if self.slip_angle > self.config.slip_threshold:
+                    return self.fail(FailureCode.OBJECT_SLIPPED,
+                                     f"the placing normal moved by {self.slip_angle:.2f} rad in the hand during the alignment (> {self.config.slip_threshold})")
         self.feedback_message = f"aligned ({self._plan.angle:.3f} rad turn)"
         return Status.SUCCESS
-
-    def _pads_slip_angle(self, e) -> float | None:
-        """For an estimator that reads the pads and the wrench: the angle (rad) between the pads-only
-        judge's placing normal (``pads_judge``) on the estimate's median image and on the settling
-        window, both with the aligned R^W_G. The alignment turns the wrist and with it the wrench,
-        so the run's estimator sees a changed input where the object did not move; the pads see
-        only the object. None (the run's estimator checks) without a judge or a trusted pair."""
-        est = self._estimator
-        image = e.extras.get("window_image")
-        if est is None or not (est.needs_tactile and est.needs_wrench) or image is None or len(self._after) < 3:
-            return None
-        judge = self.pads_judge()
-        if judge is None:
-            return None
-        last = self._after[-1]
-        before = judge.estimate(Observation(image, last.R_WG, None, last.timestamp, None, last.layout))
-        window = [Observation(o.tactile, o.R_WG, None, o.timestamp, None, o.layout) for o in self._after]
-        after = window_estimate(judge, window, self.config.estimate_max_jump)
-        if not (before.ok and after.ok):
-            return None
-        return float(np.arccos(np.clip(after.z_p_G @ before.z_p_G, -1.0, 1.0)))

@@ -175,8 +175,7 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
     def pads_judge(self) -> Estimator | None:
         """``PADS_JUDGE`` with the robot's model, if it loads and reads the pads alone (the robot's
         layout), else None. It stands in for an estimator that reads the pads *and* the wrench
-        where only the pads can tell: a re-gripped object the table carries, and whether the
-        object moved in the hand while the alignment turned the wrist (and with it the wrench)."""
+        where only the pads can tell: a re-gripped object the table carries (docs/design.md 20e)."""
         try:
             judge = self.load_estimator(PADS_JUDGE)
         except Exception as exc:  # no such model for this robot: the run's own estimator judges
