@@ -50,6 +50,7 @@ class EpisodeResult:
     residual_tilt: float | None = None
     unsafe: list[str] = field(default_factory=list)
     max_table_force: float = 0.0
+    stay_tilt: float | None = None  # rad: the re-touch's re-estimated axis from vertical (PlaceResult.stay_tilt)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -140,5 +141,6 @@ def run_episode(
         verdict.as_dict() if verdict is not None else None, asdict(in_hand), None,
         result.strategy if result else None, result.corrections if result else 0,
         list(result.contact_tilts) if result else [], result.residual_tilt if result else None, list(safety.record.reasons), safety.record.max_table_force,
+        result.stay_tilt if result else None,
     )
     return res, harness

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import subprocess
 import sys
 
@@ -30,6 +31,10 @@ def test_two_trial_evaluation_writes_csv_and_report_and_is_deterministic(tmp_pat
     rows = _rows(tmp_path / "a" / "trials.csv")
     assert list(rows[0]) == FIELDS and len(rows) == 4
     assert {r["method"] for r in rows} == {"mocap", "pca"}
+    for r in rows:  # the judge's tilt for every judged trial; a success passed the re-touch's re-estimate
+        assert r["final_tilt"] == "" or 0.0 <= float(r["final_tilt"]) <= math.pi
+        if r["success"] == "True":
+            assert float(r["final_tilt"]) < 0.15 and 0.0 <= float(r["stay_tilt"]) <= 0.7
     # every method met the same situations
     for t in ("0", "1"):
         same = [(r["arm_pose"], r["theta_deg"], r["axial"]) for r in rows if r["trial"] == t]

@@ -21,7 +21,7 @@ import numpy as np
 FIELDS = [
     "object", "method", "trial", "arm_pose", "theta_deg", "axial", "lateral", "success", "angular_error",
     "failure_code", "failure_message", "tree_status", "strategy", "corrections", "contact_tilts", "contact_height",
-    "correction_angle", "max_table_force", "unsafe", "sim_time", "wall_time", "error",
+    "correction_angle", "max_table_force", "stay_tilt", "final_tilt", "unsafe", "sim_time", "wall_time", "error",
 ]
 N_POSES = 5
 PER_POSE = 4
@@ -89,7 +89,9 @@ def run_trial(task: tuple) -> dict:
             failure_message=res.failure_message, tree_status=res.tree_status, strategy=res.strategy,
             corrections=res.corrections, contact_tilts=json.dumps([round(t, 4) for t in res.contact_tilts]),
             contact_height=res.contact_height, correction_angle=res.correction_angle,
-            max_table_force=round(res.max_table_force, 2), unsafe="; ".join(res.unsafe), sim_time=round(res.sim_time, 3),
+            max_table_force=round(res.max_table_force, 2),
+            stay_tilt=None if res.stay_tilt is None else round(res.stay_tilt, 4),
+            final_tilt=None if res.verdict is None else round(float(res.verdict["tilt"]), 4), unsafe="; ".join(res.unsafe), sim_time=round(res.sim_time, 3),
         )
     except Exception:
         row.update(failure_code="crash", error=traceback.format_exc())
