@@ -243,7 +243,7 @@ class RaisingEstimator(Fault):
         for b in harness.root.iterate():
             if getattr(b, "phase", None) == "estimate":
                 layout = harness.robot.pad_layout
-                b._estimator = lambda name, layout=layout: _Raising(layout)
+                b.load_estimator = lambda name, layout=layout: _Raising(layout)
 
 
 @dataclass
