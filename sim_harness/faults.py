@@ -242,6 +242,8 @@ class RaisingEstimator(Fault):
     def apply(self, harness) -> None:
         for b in harness.root.iterate():
             if getattr(b, "phase", None) == "estimate":
+                if not callable(getattr(b, "load_estimator", None)):  # a renamed loader would make this fault a no-op
+                    raise RuntimeError(f"{b.name} has no load_estimator to replace")
                 layout = harness.robot.pad_layout
                 b.load_estimator = lambda name, layout=layout: _Raising(layout)
 
