@@ -33,6 +33,19 @@ def result() -> PlaceResult:
     return read_result(NS)
 
 
+class _Regripped(FakeRobot):
+    """Sets ``est.regripped`` when the fingers close again (the release's re-touch), so a test
+    estimator can answer differently for the re-gripped object."""
+
+    def __init__(self, est, **kw):
+        super().__init__(**kw)
+        self.est = est
+
+    def close_gripper(self):
+        super().close_gripper()
+        self.est.regripped = True
+
+
 def test_full_success_path_checks_what_it_reports():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT)
     root = build(robot)
@@ -462,23 +475,18 @@ def test_the_re_estimate_after_the_release_is_judged_by_its_axis(monkeypatch, tu
     from motion.rotation import axis_angle
 
     class TurnedAfterRegrip(PCAEstimator):
-        turned = False
+        regripped = False
 
         def _estimate(self, obs):
             e = super()._estimate(obs)
-            if self.turned and e.R_GO is not None:
+            if self.regripped and e.R_GO is not None:
                 return dataclasses.replace(e, R_GO=axis_angle(e.R_GO[:, 0], turn) @ e.R_GO)  # about its own x axis
             return e
 
     est = TurnedAfterRegrip()
     monkeypatch.setitem(reg._registered, "turned_pca", lambda **kw: est)
 
-    class Regripped(FakeRobot):
-        def close_gripper(self):
-            super().close_gripper()
-            est.turned = True
-
-    robot = Regripped(theta=0.5, contact_height=CONTACT)
+    robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
     root = build(robot, estimator="turned_pca")
     status = tick_until_done(root, robot)
     if fell:
@@ -529,16 +537,6 @@ def _wrench_reading_pca(refuse_regripped: bool):
             return e
 
     return WrenchReading()
-
-
-class _Regripped(FakeRobot):
-    def __init__(self, est, **kw):
-        super().__init__(**kw)
-        self.est = est
-
-    def close_gripper(self):
-        super().close_gripper()
-        self.est.regripped = True
 
 
 def test_a_run_on_tactile_and_wrench_has_the_pads_alone_judge_the_re_gripped_object(monkeypatch):
@@ -608,11 +606,6 @@ def test_the_re_touch_asks_the_estimators_coarse_form(monkeypatch):
     est = Fussy()
     monkeypatch.setitem(reg._registered, "fussy_pca", lambda **kw: est)
 
-    class Regripped(FakeRobot):
-        def close_gripper(self):
-            super().close_gripper()
-            est.regripped = True
-
-    robot = Regripped(theta=0.5, contact_height=CONTACT)
+    robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
     assert tick_until_done(build(robot, estimator="fussy_pca"), robot) is Status.SUCCESS, error()
     assert robot.closed == 1 and result().stay_tilt < 0.1

@@ -91,7 +91,8 @@ def run_trial(task: tuple) -> dict:
             contact_height=res.contact_height, correction_angle=res.correction_angle,
             max_table_force=round(res.max_table_force, 2),
             stay_tilt=None if res.stay_tilt is None else round(res.stay_tilt, 4),
-            final_tilt=None if res.verdict is None else round(float(res.verdict["tilt"]), 4), unsafe="; ".join(res.unsafe), sim_time=round(res.sim_time, 3),
+            final_tilt=None if res.verdict is None else round(float(res.verdict["tilt"]), 4),
+            unsafe="; ".join(res.unsafe), sim_time=round(res.sim_time, 3),
         )
     except Exception:
         row.update(failure_code="crash", error=traceback.format_exc())
