@@ -76,7 +76,7 @@ class _RayModel:
     def _rays(self, snap: ContactSnapshot, pad: int, R_tilt: np.ndarray | None = None):
         R, t = snap.pads[pad]
         Rp = R if R_tilt is None else R @ R_tilt
-        return t + self._pts[pad] @ Rp.T, Rp @ _inward(pad)
+        return t + self._pts[pad] @ np.ascontiguousarray(Rp.T), Rp @ _inward(pad)  # (contiguous: 35 vs 53 us)
 
     def _per_taxel(self, per_ray: np.ndarray) -> np.ndarray:
         return per_ray.reshape(self.layout.rows, self.layout.columns, self.k * self.k)
@@ -106,21 +106,40 @@ class IdealContact(_RayModel):
         return out
 
 
+WINKLER_PROBE = 64  # rays whose gaps bound the indentation depth before the sort (a speed setting only)
+
+
+def _depth_bound(g: np.ndarray, k: np.ndarray, load: float) -> float:
+    """An upper bound (m) on the Winkler depth delta for finite gaps ``g`` with stiffnesses ``k``:
+    with M the WINKLER_PROBE smallest gaps, delta <= max(max_M g, (load + sum_M k g) / sum_M k),
+    since above every gap of M those rays alone carry sum_M k (delta - g) <= load."""
+    if len(g) <= WINKLER_PROBE:
+        return np.inf
+    m = np.argpartition(g, WINKLER_PROBE - 1)[:WINKLER_PROBE]
+    gm, km = g[m], k[m]
+    return max(float(gm.max()), (load + float((km * gm).sum())) / float(km.sum()))
+
+
 def winkler_forces(gap: np.ndarray, stiffness: np.ndarray, load: float) -> np.ndarray:
     """Per-ray forces of a Winkler layer: f = k * max(0, delta - gap) with the depth delta chosen so
-    that sum(f) = load. Exact: the total force is piecewise linear in delta (gaps sorted)."""
-    g = np.where(np.isfinite(gap), gap, np.inf)
-    if load <= 0 or not np.isfinite(g).any():
+    that sum(f) = load. Exact: the total force is piecewise linear in delta (gaps sorted). Only
+    gaps up to a bound on delta (``_depth_bound``) are sorted: a ray beyond it carries nothing and
+    the total force at its gap already exceeds the load, so the solve is the same without it."""
+    finite = np.isfinite(gap)
+    cand = np.flatnonzero(finite)
+    if load <= 0 or len(cand) == 0:
         return np.zeros_like(gap)
-    order = np.argsort(g)
+    g = np.where(finite, gap, np.inf)
+    bound = _depth_bound(g[cand], stiffness[cand], load)
+    if np.isfinite(bound):
+        cand = cand[g[cand] <= bound]
+    order = cand[np.argsort(g[cand])]
     gs, ks = g[order], stiffness[order]
-    finite = np.isfinite(gs)
-    gs, ks = gs[finite], ks[finite]
     cum_k, cum_kg = np.cumsum(ks), np.cumsum(ks * gs)
     at_gap = cum_k * gs - cum_kg  # total force when delta reaches each sorted gap
     i = max(int(np.searchsorted(at_gap, load)) - 1, 0)
     delta = (load + cum_kg[i]) / cum_k[i]
-    return np.maximum(0.0, delta - np.where(np.isfinite(gap), gap, np.inf)) * stiffness
+    return np.maximum(0.0, delta - g) * stiffness
 
 
 class WinklerContact(_RayModel):

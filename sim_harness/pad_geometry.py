@@ -51,8 +51,9 @@ def _slab(o: np.ndarray, d: float, h: float) -> tuple[np.ndarray, np.ndarray]:
     return (t1, t2) if d > 0 else (t2, t1)
 
 
-def _box(o: np.ndarray, d: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(entry, exit, edge distance at the entry point) for a box of half extents h."""
+def _box(o: np.ndarray, d: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(rays, entry, exit, edge distance at the entry point) for a box of half extents h: ``rays``
+    indexes the rays that hit it, the other three are given for those only."""
     tn = np.full(len(o), -np.inf)
     tf = np.full(len(o), np.inf)
     face = np.zeros(len(o), dtype=int)
@@ -60,35 +61,44 @@ def _box(o: np.ndarray, d: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.nd
         a, b = _slab(o[:, k], d[k], h[k])
         face = np.where(a > tn, k, face)
         tn, tf = np.maximum(tn, a), np.minimum(tf, b)
+    idx = np.flatnonzero((tn <= tf) & (tf > 0))
+    tn, tf, face = tn[idx], tf[idx], face[idx]
     hit = np.where(np.isfinite(tn), tn, 0.0)
-    x = o + hit[:, None] * d
-    edge = np.full(len(o), np.inf)
-    for k in range(3):
-        edge = np.where(face != k, np.minimum(edge, h[k] - np.abs(x[:, k])), edge)
-    return tn, tf, edge
+    edge = np.full(len(idx), np.inf)
+    for k in range(3):  # the entry point x = o + hit d, one coordinate at a time
+        x_k = o[idx, k] + hit * d[k]
+        edge = np.where(face != k, np.minimum(edge, h[k] - np.abs(x_k)), edge)
+    return idx, tn, tf, edge
 
 
-def _cylinder(o: np.ndarray, d: np.ndarray, r: float, hh: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(entry, exit, edge distance) for a cylinder about z of radius r and half height hh."""
+def _cylinder(o: np.ndarray, d: np.ndarray, r: float, hh: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(rays, entry, exit, edge distance) for a cylinder about z of radius r and half height hh,
+    for the rays that can hit it (``rays`` indexes them; the others miss its infinite side)."""
     a = d[0] ** 2 + d[1] ** 2
     c = o[:, 0] ** 2 + o[:, 1] ** 2 - r * r
     if a < 1e-12:
-        inside = c <= 0
-        tn, tf = np.where(inside, -np.inf, np.inf), np.where(inside, np.inf, -np.inf)
+        idx = np.flatnonzero(c <= 0)
+        tn, tf = np.full(len(idx), -np.inf), np.full(len(idx), np.inf)
     else:
         b = 2 * (o[:, 0] * d[0] + o[:, 1] * d[1])
         disc = b * b - 4 * a * c
-        sq = np.sqrt(np.maximum(disc, 0.0))
-        miss = disc < 0
-        tn = np.where(miss, np.inf, (-b - sq) / (2 * a))
-        tf = np.where(miss, -np.inf, (-b + sq) / (2 * a))
-    z1, z2 = _slab(o[:, 2], d[2], hh)
+        idx = np.flatnonzero(disc >= 0)
+        b = b[idx]
+        sq = np.sqrt(disc[idx])
+        tn = (-b - sq) / (2 * a)
+        tf = (-b + sq) / (2 * a)
+    oz = o[idx, 2]
+    z1, z2 = _slab(oz, d[2], hh)
     side = tn >= z1
     t_in, t_out = np.maximum(tn, z1), np.minimum(tf, z2)
     hit = np.where(np.isfinite(t_in), t_in, 0.0)
-    x = o + hit[:, None] * d
-    edge = np.where(side, hh - np.abs(x[:, 2]), r - np.hypot(x[:, 0], x[:, 1]))
-    return t_in, t_out, edge
+    edge = np.empty(len(idx))  # the entry point x = o + hit d: on the side its height, on a cap its radius
+    s = np.flatnonzero(side)
+    edge[s] = hh - np.abs(oz[s] + hit[s] * d[2])
+    cap = np.flatnonzero(~side)
+    ci = idx[cap]
+    edge[cap] = r - np.hypot(o[ci, 0] + hit[cap] * d[0], o[ci, 1] + hit[cap] * d[1])
+    return idx, t_in, t_out, edge
 
 
 def ray_hits(
@@ -104,10 +114,11 @@ def ray_hits(
         o = (origins_W - p) @ R  # = R^T (x - p) row-wise
         d = R.T @ direction_W
         if pr.kind == "box":
-            tn, tf, e = _box(o, d, np.asarray(pr.dims, dtype=float))
+            idx, tn, tf, e = _box(o, d, np.asarray(pr.dims, dtype=float))
         else:
-            tn, tf, e = _cylinder(o, d, pr.dims[0], pr.dims[1])
-        better = (tn <= tf) & (tf > 0) & (tn < gap)
-        gap = np.where(better, tn, gap)
-        edge = np.where(better, np.maximum(e, 0.0), edge)
+            idx, tn, tf, e = _cylinder(o, d, pr.dims[0], pr.dims[1])
+        better = (tn <= tf) & (tf > 0) & (tn < gap[idx])
+        sel = idx[better]
+        gap[sel] = tn[better]
+        edge[sel] = np.maximum(e[better], 0.0)
     return gap, edge

@@ -102,3 +102,65 @@ def test_an_invalid_model_field_is_named(field, value):
     model = dict(profile.model, **{field: value})
     with pytest.raises(PadModelError, match=field):
         parse_params(model, profile)
+
+
+def _winkler_by_full_sort(gap: np.ndarray, k: np.ndarray, load: float) -> np.ndarray:
+    """The Winkler solve by sorting every finite gap (the definition, slow)."""
+    fin = np.isfinite(gap)
+    order = np.flatnonzero(fin)[np.argsort(gap[fin])]
+    gs, ks = gap[order], k[order]
+    delta = None
+    for j in range(len(gs)):  # delta between gs[j] and the next gap, rays 0..j loaded
+        d = (load + float((ks[: j + 1] * gs[: j + 1]).sum())) / float(ks[: j + 1].sum())
+        if j + 1 == len(gs) or d <= gs[j + 1]:
+            delta = d
+            break
+    return np.where(fin, np.maximum(0.0, delta - np.where(fin, gap, 0.0)), 0.0) * k
+
+
+@pytest.mark.parametrize("load", [0.05, 2.0, 40.0])
+def test_the_winkler_solve_equals_the_full_sort_and_carries_the_load(load):
+    from sim_harness.pad_contact import WINKLER_PROBE, winkler_forces
+
+    rng = np.random.default_rng(3)
+    n = 4096
+    gap = rng.uniform(-1e-3, 2e-2, n)
+    gap[rng.random(n) < 0.4] = np.inf  # rays that miss the object
+    k = 600.0 * (1.0 + 4.0 * (rng.random(n) < 0.1))  # some rays stiffened at a face edge
+    f = winkler_forces(gap, k, load)
+    assert n > WINKLER_PROBE  # the depth bound is in use
+    assert f.sum() == pytest.approx(load, rel=1e-9)
+    np.testing.assert_allclose(f, _winkler_by_full_sort(gap, k, load), rtol=1e-9, atol=1e-12)
+    assert np.all(f[~np.isfinite(gap)] == 0)
+
+
+def _first_hit(o, d, prim) -> float:
+    """Entry distance of one ray into one primitive by marching (slow reference), +inf on a miss."""
+    ts = np.linspace(-0.05, 0.2, 25001)
+    x = (o[None] + ts[:, None] * d[None] - prim.p_OP) @ prim.R_OP
+    if prim.kind == "box":
+        inside = np.all(np.abs(x) <= np.asarray(prim.dims), axis=1)
+    else:
+        inside = (np.hypot(x[:, 0], x[:, 1]) <= prim.dims[0]) & (np.abs(x[:, 2]) <= prim.dims[1])
+    hit = np.flatnonzero(inside)
+    return float(ts[hit[0]]) if len(hit) and ts[hit[-1]] > 0 else np.inf
+
+
+def test_the_ray_cast_finds_the_nearest_surface_of_boxes_and_cylinders():
+    from motion.rotation import axis_angle
+    from sim_harness.pad_geometry import Primitive, ray_hits
+
+    prims = [
+        Primitive("box", (0.03, 0.02, 0.05), axis_angle([0.0, 0.0, 1.0], 0.3), np.array([0.0, 0.06, 0.0])),
+        Primitive("cylinder", (0.025, 0.04), axis_angle([1.0, 0.0, 0.0], 1.2), np.array([0.01, 0.05, 0.03])),
+    ]
+    rng = np.random.default_rng(0)
+    origins = np.column_stack([rng.uniform(-0.06, 0.06, 300), np.zeros(300), rng.uniform(-0.06, 0.08, 300)])
+    d = np.array([0.0, 1.0, 0.0])
+    gap, edge = ray_hits(origins, d, np.eye(3), np.zeros(3), prims)
+    ref = np.array([min(_first_hit(o, d, pr) for pr in prims) for o in origins])
+    hit = np.isfinite(ref)
+    assert 50 < hit.sum() < 290  # hits and misses of both primitives
+    assert np.array_equal(np.isfinite(gap), hit)
+    np.testing.assert_allclose(gap[hit], ref[hit], atol=2e-5)  # the march's step is 1e-5 m
+    assert np.all(edge[hit] >= 0) and np.all(np.isinf(edge[~hit]))
