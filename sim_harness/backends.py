@@ -18,12 +18,35 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import socket
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 BACKENDS = ("local", "ray")
+CONNECT_TIMEOUT = 5.0  # s to wait for a Ray head's port to accept a TCP connection
+
+
+class ClusterUnreachableError(ConnectionError):
+    """A Ray address that is malformed or where nothing answers (checked before Ray is started,
+    which would otherwise wait for minutes)."""
+
+
+def check_ray_address(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Raise :class:`ClusterUnreachableError` unless ``address`` is ``auto`` (Ray finds the
+    cluster) or ``[ray://]host:port`` with a port that accepts a TCP connection within ``timeout``."""
+    if address == "auto":
+        return
+    hostport = address.removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ClusterUnreachableError(f"{address!r} is not 'auto' or host:port (e.g. 127.0.0.2:6379)")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise ClusterUnreachableError(f"no Ray cluster answers at {address} ({exc.strerror or exc})") from None
 
 
 @dataclass(frozen=True)
@@ -97,6 +120,8 @@ class RayBackend:
 
     def __init__(self, address: str | None = None, cpus_per_task: float = 1.0, retries: int = 1,
                  node_ip: str | None = None):
+        if address is not None:
+            check_ray_address(address)
         try:
             import ray
         except ImportError as exc:

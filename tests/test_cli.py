@@ -43,6 +43,9 @@ CASES = [
     (("demo", "--arm-pose", "99"), "argument --arm-pose"),
     (("evaluate", "--out", __file__), "argument --out"),  # an existing file where a folder goes
     (("collect", "--workers", "0"), "argument --workers"),
+    (("evaluate", "--address", "127.0.0.1:6379"), "only with --backend ray"),
+    (("evaluate", "--backend", "ray", "--address", "head-without-port"), "is not 'auto' or host:port"),
+    (("evaluate", "--backend", "ray", "--address", "127.0.0.1:1"), "no Ray cluster answers at 127.0.0.1:1"),  # Ray would wait for minutes
 ]
 
 

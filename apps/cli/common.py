@@ -178,7 +178,15 @@ def load_profiles(a) -> tuple:
 def make_backend(a):
     from sim_harness.backends import make_backend as make
 
+    from sim_harness.backends import ClusterUnreachableError
+
+    if a.backend != "ray":
+        for flag, value in (("--address", a.address), ("--node-ip", a.node_ip)):
+            if value is not None:
+                raise UserError(f"argument {flag}: only with --backend ray")
     try:
         return make(a.backend, a.workers, a.address, a.cpus_per_task, a.node_ip)
+    except ClusterUnreachableError as exc:
+        raise UserError(f"argument --address: {exc}", "cluster_unreachable") from None
     except RuntimeError as exc:
         raise UserError(f"argument --backend: {exc}", "missing_dependency") from None
