@@ -36,7 +36,7 @@ RayCast = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 @dataclass(frozen=True)
 class ContactSnapshot:
     """Physics state the pad models need, in W. ``pads[i]`` = (R_WP, p_WP) of pad i's frame;
-    ``normal_force`` (2,) N and ``tangential_force`` (2, 3) N per pad; ``cast`` intersects rays
+    ``normal_force`` (2,) N and ``tangential_force`` (2, 3) N per pad; ``cast`` intersects rays (origins (3, N))
     with a mesh/URDF object (then ``primitives`` is empty and edge distances are unknown)."""
 
     pads: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -55,11 +55,12 @@ class ContactSnapshot:
         return np.where(touching, self.normal_force + shear, 0.0)
 
     def hits(self, origins: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(gap, edge distance) per ray (m) for ray origins (3, N) and one direction (3,), in W."""
         if self.primitives:
             return ray_hits(origins, direction, self.R_WO, self.p_WO, self.primitives)
         if self.cast is not None:
             return self.cast(origins, direction)
-        return np.full(len(origins), np.inf), np.full(len(origins), np.inf)
+        return np.full(origins.shape[1], np.inf), np.full(origins.shape[1], np.inf)
 
 
 def _inward(pad: int) -> np.ndarray:
@@ -71,12 +72,13 @@ class _RayModel:
     def __init__(self, layout: PadLayout, supersample: int):
         self.layout = layout
         self.k = supersample
-        self._pts = [pad_points(layout, i, supersample) for i in (0, 1)]
+        self._pts = [np.ascontiguousarray(pad_points(layout, i, supersample).T) for i in (0, 1)]  # (3, N)
 
     def _rays(self, snap: ContactSnapshot, pad: int, R_tilt: np.ndarray | None = None):
+        """(ray origins (3, N) in W, direction (3,) in W) of pad ``pad``'s rays."""
         R, t = snap.pads[pad]
         Rp = R if R_tilt is None else R @ R_tilt
-        return t + self._pts[pad] @ np.ascontiguousarray(Rp.T), Rp @ _inward(pad)  # (contiguous: 35 vs 53 us)
+        return t[:, None] + Rp @ self._pts[pad], Rp @ _inward(pad)
 
     def _per_taxel(self, per_ray: np.ndarray) -> np.ndarray:
         return per_ray.reshape(self.layout.rows, self.layout.columns, self.k * self.k)
@@ -109,37 +111,41 @@ class IdealContact(_RayModel):
 WINKLER_PROBE = 64  # rays whose gaps bound the indentation depth before the sort (a speed setting only)
 
 
-def _depth_bound(g: np.ndarray, k: np.ndarray, load: float) -> float:
-    """An upper bound (m) on the Winkler depth delta for finite gaps ``g`` with stiffnesses ``k``:
-    with M the WINKLER_PROBE smallest gaps, delta <= max(max_M g, (load + sum_M k g) / sum_M k),
-    since above every gap of M those rays alone carry sum_M k (delta - g) <= load."""
-    if len(g) <= WINKLER_PROBE:
-        return np.inf
+def _depth_bound(g: np.ndarray, k_of: Callable[[np.ndarray], np.ndarray], load: float) -> float:
+    """An upper bound (m) on the Winkler depth delta for gaps ``g`` (+inf for misses, more than
+    WINKLER_PROBE finite), ``k_of(rays)`` the stiffness of rays: with M the WINKLER_PROBE smallest
+    gaps, delta <= max(max_M g, (load + sum_M k g) / sum_M k), since above every gap of M those
+    rays alone carry sum_M k (delta - g) <= load. Widened by a relative 1e-9 against rounding."""
     m = np.argpartition(g, WINKLER_PROBE - 1)[:WINKLER_PROBE]
-    gm, km = g[m], k[m]
-    return max(float(gm.max()), (load + float((km * gm).sum())) / float(km.sum()))
+    gm, km = g[m], k_of(m)
+    bound = max(float(gm.max()), (load + float((km * gm).sum())) / float(km.sum()))
+    return bound + 1e-9 * abs(bound) + 1e-15
 
 
-def winkler_forces(gap: np.ndarray, stiffness: np.ndarray, load: float) -> np.ndarray:
+def winkler_forces(gap: np.ndarray, stiffness: np.ndarray | Callable[[np.ndarray], np.ndarray], load: float) -> np.ndarray:
     """Per-ray forces of a Winkler layer: f = k * max(0, delta - gap) with the depth delta chosen so
     that sum(f) = load. Exact: the total force is piecewise linear in delta (gaps sorted). Only
     gaps up to a bound on delta (``_depth_bound``) are sorted: a ray beyond it carries nothing and
-    the total force at its gap already exceeds the load, so the solve is the same without it."""
+    the total force at its gap already exceeds the load, so the solve is the same without it.
+    ``stiffness``: per ray (N/m), or a function of ray indices giving theirs (then only the rays
+    the solve needs are evaluated)."""
+    k_of = stiffness.__getitem__ if isinstance(stiffness, np.ndarray) else stiffness
     finite = np.isfinite(gap)
     cand = np.flatnonzero(finite)
+    out = np.zeros(len(gap))
     if load <= 0 or len(cand) == 0:
-        return np.zeros_like(gap)
+        return out
     g = np.where(finite, gap, np.inf)
-    bound = _depth_bound(g[cand], stiffness[cand], load)
-    if np.isfinite(bound):
-        cand = cand[g[cand] <= bound]
+    if len(cand) > WINKLER_PROBE:
+        cand = np.flatnonzero(g <= _depth_bound(g, k_of, load))
     order = cand[np.argsort(g[cand])]
-    gs, ks = g[order], stiffness[order]
+    gs, ks = g[order], k_of(order)
     cum_k, cum_kg = np.cumsum(ks), np.cumsum(ks * gs)
     at_gap = cum_k * gs - cum_kg  # total force when delta reaches each sorted gap
     i = max(int(np.searchsorted(at_gap, load)) - 1, 0)
     delta = (load + cum_kg[i]) / cum_k[i]
-    return np.maximum(0.0, delta - g) * stiffness
+    out[order] = np.maximum(0.0, delta - gs) * ks  # every other ray lies beyond delta
+    return out
 
 
 class WinklerContact(_RayModel):
@@ -178,9 +184,19 @@ class WinklerContact(_RayModel):
             if loads[i] <= 0:
                 continue
             gap, edge = snap.hits(*self._rays(snap, i, self._tilts[i]))
-            stiff = np.full(len(gap), k_ray)
-            if mat is not None and mat.edge_gain > 0:  # only hit rays have a finite edge distance
-                near = np.flatnonzero(np.isfinite(edge))
-                stiff[near] = k_ray * (1.0 + mat.edge_gain * np.exp(-edge[near] / mat.edge_length))
-            out[i] = self._per_taxel(winkler_forces(gap, stiff, float(loads[i]))).sum(axis=2)
+            out[i] = self._per_taxel(winkler_forces(gap, self._stiffness(edge, mat, k_ray), float(loads[i]))).sum(axis=2)
         return out
+
+    @staticmethod
+    def _stiffness(edge: np.ndarray, mat: Material | None, k_ray: float) -> Callable[[np.ndarray], np.ndarray]:
+        """Stiffness (N/m) of rays by index: ``k_ray``, stiffened near a face edge by the material
+        (only hit rays have a finite edge distance)."""
+        if mat is None or mat.edge_gain <= 0:
+            return lambda rays: np.full(len(rays), k_ray)
+
+        def k_of(rays: np.ndarray) -> np.ndarray:
+            e = edge[rays]
+            near = np.isfinite(e)
+            return np.where(near, k_ray * (1.0 + mat.edge_gain * np.exp(-np.where(near, e, 0.0) / mat.edge_length)), k_ray)
+
+        return k_of

@@ -81,9 +81,10 @@ class Sensors:
         return ContactSnapshot(pads, fn, ft, R_WO, p_WO, list(w.primitives), mat, cast)
 
     def _raycast(self, origins: np.ndarray, direction: np.ndarray, back: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
-        """Gaps by pybullet ray casts (URDF/mesh objects; no face-edge distances): rays start
-        ``back`` m behind the pad."""
+        """Gaps by pybullet ray casts (URDF/mesh objects; no face-edge distances) for ray origins
+        (3, N): rays start ``back`` m behind the pad."""
         w = self.world
+        origins = origins.T
         start = origins - back * direction
         end = origins + 0.05 * direction
         res = p.rayTestBatch(start.tolist(), end.tolist(), collisionFilterMask=OBJECT_RAY_GROUP, physicsClientId=w.cid)

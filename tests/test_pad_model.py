@@ -157,7 +157,7 @@ def test_the_ray_cast_finds_the_nearest_surface_of_boxes_and_cylinders():
     rng = np.random.default_rng(0)
     origins = np.column_stack([rng.uniform(-0.06, 0.06, 300), np.zeros(300), rng.uniform(-0.06, 0.08, 300)])
     d = np.array([0.0, 1.0, 0.0])
-    gap, edge = ray_hits(origins, d, np.eye(3), np.zeros(3), prims)
+    gap, edge = ray_hits(origins.T.copy(), d, np.eye(3), np.zeros(3), prims)
     ref = np.array([min(_first_hit(o, d, pr) for pr in prims) for o in origins])
     hit = np.isfinite(ref)
     assert 50 < hit.sum() < 290  # hits and misses of both primitives
