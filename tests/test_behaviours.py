@@ -609,3 +609,44 @@ def test_the_re_touch_asks_the_estimators_coarse_form(monkeypatch):
     robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
     assert tick_until_done(build(robot, estimator="fussy_pca"), robot) is Status.SUCCESS, error()
     assert robot.closed == 1 and result().stay_tilt < 0.1
+
+
+def _refusing_until_regripped_pca(refuse_after: bool):
+    """A PCA whose first estimate is refused (low_confidence, as for a box larger than the pads), so
+    the run probes; once the fingers close again it answers normally, or refuses again."""
+    import dataclasses
+
+    from estimators.linefit import PCAEstimator
+    from estimators.types import Status as EstStatus
+
+    class Refusing(PCAEstimator):
+        regripped = False
+
+        def _estimate(self, obs):
+            e = super()._estimate(obs)
+            if not self.regripped or refuse_after:
+                return dataclasses.replace(e, status=EstStatus.LOW_CONFIDENCE, reason="faces larger than the pads")
+            return e
+
+    return Refusing()
+
+
+@pytest.mark.parametrize("refuse_after", [False, True])
+def test_a_probing_run_confirms_standing_by_a_re_estimate_not_by_the_width_alone(monkeypatch, refuse_after):
+    """A probing run had no trusted estimate, and its re-touch used to check only the fingers' width,
+    which a box that fell in the plane of the pads keeps: 6 of 20 Cheez-It probing trials reported
+    SUCCESS lying on their side. Now the run's estimator is asked the coarse question too; a refusal
+    is placement_unconfirmed, the object held again."""
+    import estimators.registry as reg
+
+    est = _refusing_until_regripped_pca(refuse_after)
+    monkeypatch.setitem(reg._registered, "refusing_pca", lambda **kw: est)
+    robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
+    status = tick_until_done(build(robot, estimator="refusing_pca", probe_on_low_confidence=True), robot)
+    assert result().strategy == "probe"
+    if refuse_after:
+        assert status is Status.FAILURE and error().code.value == "placement_unconfirmed", error()
+        assert not result().success and robot.opened_at is None  # held again
+    else:
+        assert status is Status.SUCCESS, error()
+        assert result().stay_tilt is not None  # the re-estimate was made (the fake's probe leaves 0.35 rad)

@@ -185,13 +185,19 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
             return None
         return judge
 
-    def trusted_estimator(self) -> Estimator | None:
-        """The loaded estimator that made the blackboard's estimate, if that estimate is trusted
-        (phases that re-estimate call it; they must read ``estimate``)."""
+    def run_estimator(self) -> Estimator | None:
+        """The loaded estimator that made the blackboard's estimate, trusted or not (a probing run
+        goes on after a refused estimate); None without an estimate. Callers must read ``estimate``."""
         e = self.get("estimate")
-        if e is None or not e.ok:
+        if e is None:
             return None
         return next((v for v in self._cache.values() if v.name == e.estimator), None)
+
+    def trusted_estimator(self) -> Estimator | None:
+        """:meth:`run_estimator` if the blackboard's estimate is trusted, else None (phases that
+        re-estimate call it; they must read ``estimate``)."""
+        e = self.get("estimate")
+        return self.run_estimator() if e is not None and e.ok else None
 
     def load(self, wrench: np.ndarray | None, q: np.ndarray | None) -> float | None:
         """The wrist's carried load (N, see ``place_skill.robot.carried_load``), None without F/T."""

@@ -1,7 +1,7 @@
 """The release's re-touch (``ReleaseAndRetract``, step 5): after the stay time the fingers close
 on the object again; where they stop and what the run's estimator says of the re-gripped object
 decide whether it stood still (``_stay_estimator`` says which estimator asks). Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
-whose state (``contact``, ``_closed_at``, ``_stage``) and ``trusted_estimator`` it uses."""
+whose state (``contact``, ``_closed_at``, ``_stage``) and ``run_estimator`` it uses."""
 
 from __future__ import annotations
 
@@ -92,8 +92,11 @@ class Retouch:
         object). One that reads the pads *and* the wrench is replaced by the robot's pads-only
         network (``pads_judge``) where that loads: with the table carrying the object the wrench
         says nothing about it, and the free-air wrench stored at the contact is a reading of
-        another moment (docs/design.md 20e)."""
-        est = self.trusted_estimator()
+        another moment (docs/design.md 20e). Asked even when the run's first estimate was refused
+        (a probing run): standing is then shown by its coarse answer or not at all
+        (``placement_unconfirmed``), never by the fingers' width alone, which an object that fell in
+        the plane of the pads keeps (docs/safety.md)."""
+        est = self.run_estimator()
         if est is None or not (est.needs_tactile or est.needs_mocap):
             return None
         if est.needs_tactile and est.needs_wrench and (pads := self.pads_judge()) is not None:
