@@ -190,13 +190,7 @@ class WinklerContact(_RayModel):
     @staticmethod
     def _stiffness(edge: np.ndarray, mat: Material | None, k_ray: float) -> Callable[[np.ndarray], np.ndarray]:
         """Stiffness (N/m) of rays by index: ``k_ray``, stiffened near a face edge by the material
-        (only hit rays have a finite edge distance)."""
+        (a ray without a face edge, distance +inf, gets exp(-inf) = 0: exactly ``k_ray``)."""
         if mat is None or mat.edge_gain <= 0:
             return lambda rays: np.full(len(rays), k_ray)
-
-        def k_of(rays: np.ndarray) -> np.ndarray:
-            e = edge[rays]
-            near = np.isfinite(e)
-            return np.where(near, k_ray * (1.0 + mat.edge_gain * np.exp(-np.where(near, e, 0.0) / mat.edge_length)), k_ray)
-
-        return k_of
+        return lambda rays: k_ray * (1.0 + mat.edge_gain * np.exp(-edge[rays] / mat.edge_length))
