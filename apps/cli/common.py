@@ -176,9 +176,8 @@ def load_profiles(a) -> tuple:
 
 
 def make_backend(a):
-    from sim_harness.backends import make_backend as make
-
     from sim_harness.backends import ClusterUnreachableError
+    from sim_harness.backends import make_backend as make
 
     if a.backend != "ray":
         for flag, value in (("--address", a.address), ("--node-ip", a.node_ip)):
