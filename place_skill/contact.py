@@ -24,7 +24,12 @@ Per frame the :class:`ContactDetector` reports :class:`Evidence`:
 The rule (``place_skill.behaviours.descent``): the descent stops at the *first* frame of force
 evidence (without F/T: of touch evidence), which keeps the table force low (at 3 cm/s it builds
 ~3 N per 10 ms tick), then holds still and accepts the contact only if, within ``confirm_time``,
-touch agrees with force (without F/T: touch persists and the arm stalled or stays blocked). A
+touch agrees with force (without F/T: touch persists and the arm stalled or stays blocked).
+While it holds (``freeze``), touch is measured against the pads' images *just before the stop*
+(the mean of ``onset_frames`` frames ending ``agreement_frames`` frames before it), not against the
+free-air trend: a pattern that changed earlier in free air (the object shifted in the hand; the
+trend does not follow a moved pad) is not evidence of this contact. Without that, the fingertips
+meeting the table below a short object confirmed themselves (docs/safety.md, "fingers first"). A
 force glitch the pads do not confirm, a noise burst or a spike on the pads that no force
 confirms, a single pad: none is a contact. Measurements behind the thresholds: docs/design.md.
 """
@@ -46,6 +51,7 @@ class ContactConfig:
     force: float = 0.5  # N
     calibration_samples: int = 20
     drift_time_constant: float = 0.05  # s (0 keeps the references fixed)
+    onset_frames: int = 8  # frames averaged into the pre-contact image the held contact is judged against
     slip_fraction: float = 0.3
     stall_error: float = 0.004  # m
     force_limit: float = 15.0  # N
@@ -54,8 +60,8 @@ class ContactConfig:
     def __post_init__(self):
         if not self.threshold > 0 or not self.sigma_floor > 0 or self.sigma_relative_floor < 0:
             raise ValueError(f"contact threshold and sigma floors must be positive, got {self.threshold}, {self.sigma_floor}")
-        if self.calibration_samples < 1 or self.agreement_frames < 1:
-            raise ValueError("calibration_samples and agreement_frames must be >= 1")
+        if self.calibration_samples < 1 or self.agreement_frames < 1 or self.onset_frames < 1:
+            raise ValueError("calibration_samples, agreement_frames and onset_frames must be >= 1")
         if not (0 < self.slip_fraction < 1) or not self.force > 0 or not self.force_limit > self.force:
             raise ValueError("slip_fraction must lie in (0, 1), force > 0 and force_limit > force")
         if self.drift_time_constant < 0 or self.sample_period <= 0:
@@ -74,7 +80,8 @@ class Evidence:
 
 class ContactDetector:
     """Feed frames with :meth:`update`. ``freeze()`` stops the references following the signal
-    (while the descent holds still to confirm a contact)."""
+    and judges touch against the images just before it (while the descent holds still to confirm
+    a contact); ``unfreeze()`` goes back to the free-air trend."""
 
     def __init__(self, config: ContactConfig = ContactConfig(), has_force: bool = True):
         self.config = config
@@ -93,8 +100,11 @@ class ContactDetector:
         self._recent: list[np.ndarray] = []
         self._slips = 0
         self.frozen = False
+        self._history: list[np.ndarray] = []  # the latest images, for the pre-contact image
+        self.onset: np.ndarray | None = None  # the pre-contact image while frozen
         self.last_change = np.zeros(2)
         self.last_z = np.zeros(2)
+        self.onset_z: np.ndarray | None = None  # z against the pre-contact image while frozen
         self.last_force_change: float | None = None
 
     @property
@@ -102,10 +112,21 @@ class ContactDetector:
         return self.reference is not None
 
     def freeze(self) -> None:
+        """Hold the references; from the next frame on, touch is the change since just before now."""
         self.frozen = True
+        k = self.config.agreement_frames
+        before = self._history[:-k] or self._history[:1]  # too few frames since calibrating: the oldest
+        self.onset = np.mean(before[-self.config.onset_frames:], axis=0) if before else None
+        self.onset_z, self._recent = None, []
+
+    def unfreeze(self) -> None:
+        """Back to free air (the suspected contact vanished): touch against the trend again."""
+        self.frozen, self.onset, self.onset_z, self._recent = False, None, None, []
 
     def describe(self) -> str:
         zs = ", ".join(f"{z:+.1f}" for z in self.last_z)
+        if self.onset_z is not None:
+            zs += " (since the stop " + ", ".join(f"{z:+.1f}" for z in self.onset_z) + ")"
         f = "" if self.last_force_change is None else f", wrist load {self.last_force_change:+.2f} N"
         return f"pads {zs} sigma{f}"
 
@@ -142,7 +163,12 @@ class ContactDetector:
         self.last_force_change = dF
         self._frame += 1
         moved = self.last_z > c.threshold
-        self._recent = [*self._recent[-(c.agreement_frames - 1):], np.maximum(self.last_z, 0.0)]
+        z_touch = self.last_z
+        if self.frozen and self.onset is not None:
+            self.onset_z = z_touch = (np.abs(img - self.onset).reshape(2, -1).sum(axis=1) - self.l1_mean) / sigma
+        else:
+            self._history = [*self._history[-(c.onset_frames + c.agreement_frames - 1):], img]
+        self._recent = [*self._recent[-(c.agreement_frames - 1):], np.maximum(z_touch, 0.0)]
         touch = bool(np.max(self._recent, axis=0).sum() >= 2 * c.threshold)
         force = bool(self.has_force and dF is not None and dF < -c.force)
         falling = bool(np.any(self.last_change < -c.slip_fraction * np.maximum(self.reference, c.sigma_floor)))

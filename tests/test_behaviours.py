@@ -267,6 +267,45 @@ def test_a_force_glitch_the_pads_do_not_confirm_is_not_a_contact():
     assert error().code.value == "no_table_contact" and robot.opened_at is None
 
 
+class _ShiftedInHand(FakeRobot):
+    """After ``shift()`` the pads read another pattern (the object shifted in the hand in free
+    air). ``fingers_first``: the table then pushes on the fingers, not on the object: the wrist
+    unloads, the pads do not change."""
+
+    def __init__(self, fingers_first: bool, **kw):
+        super().__init__(**kw)
+        self.fingers_first, self.shifted = fingers_first, False
+
+    def shift(self):
+        self.shifted = True
+
+    def tactile(self):
+        if not self.shifted:
+            return super().tactile()
+        img = line_image(self.theta, width=0.9, level=0.7)  # the same line: the slip watch sees no turn
+        if not self.fingers_first:
+            img = img * (1.0 + 0.02 * self.table_force())
+        return np.clip(img + 0.002 * self.rng.standard_normal(img.shape), 0, 1).astype(np.float32)
+
+
+@pytest.mark.parametrize("fingers_first", [True, False])
+def test_a_pattern_changed_in_free_air_does_not_confirm_a_later_contact(fingers_first):
+    """The pads' pattern changes 0.3 s into the descent (the object shifts in the hand) and stays
+    changed: that change is no evidence of the table contact that comes later. When the fingertips
+    meet the table (the pads see nothing new) the contact is refused with the gripper closed; when
+    the object does, it is placed."""
+    robot = _ShiftedInHand(fingers_first, contact_height=CONTACT)
+    root = build(robot)
+    assert tick_into_descent(root, robot, 0.3)
+    robot.shift()
+    status = tick_until_done(root, robot)
+    if fingers_first:
+        assert status is Status.FAILURE and error().code.value == "sensor_invalid" and error().phase == "lower", error()
+        assert "since the stop" in error().message and robot.opened_at is None and robot.closed == 0
+    else:
+        assert status is Status.SUCCESS and result().contact_height == pytest.approx(CONTACT, abs=0.01)
+
+
 def test_release_only_when_the_table_carries_the_object():
     """When the support gives way during the release (a table edge, a falling object), the wrist
     takes the weight back: the gripper ends closed and the run fails with a code."""

@@ -5,7 +5,7 @@ validates the streams and feeds the contact detector (``place_skill.contact``) w
 wrist's carried load and the tracking error of the descent (how far G lags behind its command).
 At the first frame of force evidence (without F/T: of touch evidence) it stops, then presses on
 gently (``PRESS_SPEED``, at most ``PRESS_TRAVEL``) and accepts the contact as soon as the other
-evidence agrees; the press gives up as implausible when the load has dropped by ``PRESS_FORCE``
+evidence agrees (the pads judged against their images just before the stop: ``ContactDetector.freeze``); the press gives up as implausible when the load has dropped by ``PRESS_FORCE``
 without the pads agreeing. A suspected contact whose force vanishes (a glitch) resumes the
 descent, at most ``MAX_RESUMES`` times. It stops the robot on every outcome but "keep going".
 With the realistic pads a 1 N object's contact moves them little until the table carries a few
@@ -146,7 +146,8 @@ class Descent:
         dF = d.last_force_change
         if r.has_wrench and dF is not None and dF < -PRESS_FORCE:
             return self._end(code=FailureCode.SENSOR_INVALID,
-                             message=f"implausible contact: the wrist's load dropped by {-dF:.1f} N but the pads did not agree ({d.describe()})")
+                             message=f"implausible contact: the wrist's load dropped by {-dF:.1f} N but the pads did not agree "
+                                     f"({d.describe()}): the fingers, not the object, may stand on the table")
         self._gone = self._gone + 1 if not (ev.force if r.has_wrench else ev.touch) else 0
         state, _ = r.motion_state()
         if self._gone < GONE_FRAMES and state is MotionState.RUNNING:
@@ -161,7 +162,8 @@ class Descent:
         if self.resumes > MAX_RESUMES:
             return self._end(code=FailureCode.SENSOR_INVALID, message=f"{self.resumes} suspected contacts vanished: the streams are not trustworthy")
         left = self.travel - (self.z_start - float(r.kinematics.tcp_pose(q)[2, 3]))
-        self._confirming_since, d.frozen = None, False
+        self._confirming_since = None
+        d.unfreeze()
         if left <= 1e-3:
             return self._end(code=FailureCode.NO_TABLE_CONTACT, message=f"no table contact within {self.travel:.3f} m of descent")
         self._go(q, left, self.speed)
