@@ -77,6 +77,8 @@ def _skill_params() -> list[Param]:
         Param("tree_rate", 100.0, "double", "tree tick rate (Hz)", 5.0, 1000.0),
         Param("sensor_max_age", 0.1, "double", "a message older than this (s, robot clock) counts as missing", 0.01, 5.0),
         Param("sensor_wait", d.sensor_wait, "double", "a phase waits this long (s) for fresh data before sensor_dropout", *RANGES["sensor_wait"][:2]),
+        Param("tactile_only_contact", d.tactile_only_contact, "bool",
+              "run without a wrist F/T (topics.wrench ''): the table contact by touch alone, measured unsafe in simulation (docs/safety.md)"),
         Param("feedback_rate", 10.0, "double", "action feedback rate while running (Hz)", 0.5, 100.0),
     ]
     for k in ("estimate_timeout", "align_timeout", "lower_timeout", "verify_timeout", "release_timeout"):

@@ -70,7 +70,8 @@ class PlaceSkillNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         # the tree, once: estimator loaded and planning thread started here, not in a callback
         self.root = create_place_by_touch(namespace=namespace, robot=self.robot, clock=self.robot.now,
-                                          sensor_wait=self.prm["sensor_wait"], estimator_kwargs=profile.estimator_kwargs(),
+                                          sensor_wait=self.prm["sensor_wait"], tactile_only_contact=self.prm["tactile_only_contact"],
+                                          estimator_kwargs=profile.estimator_kwargs(),
                                           **{k: self.prm[k] for k in TIMEOUT_KEYS})
         py_trees.trees.setup(self.root, robot=self.robot)
         self._lock = threading.RLock()

@@ -24,12 +24,16 @@ Per frame the :class:`ContactDetector` reports :class:`Evidence`:
 The rule (``place_skill.behaviours.descent``): the descent stops at the *first* frame of force
 evidence (without F/T: of touch evidence), which keeps the table force low (at 3 cm/s it builds
 ~3 N per 10 ms tick), then holds still and accepts the contact only if, within ``confirm_time``,
-touch agrees with force (without F/T: touch persists and the arm stalled or stays blocked).
+touch agrees with force (without F/T: touch persists, the press changes the pads further, and
+the press ends or stalls).
 While it holds (``freeze``), touch is measured against the pads' images *just before the stop*
 (the mean of ``onset_frames`` frames ending ``agreement_frames`` frames before it), not against the
 free-air trend: a pattern that changed earlier in free air (the object shifted in the hand; the
 trend does not follow a moved pad) is not evidence of this contact. Without that, the fingertips
-meeting the table below a short object confirmed themselves (docs/safety.md, "fingers first"). A
+meeting the table below a short object confirmed themselves (docs/safety.md, "fingers first").
+Without F/T touch itself stops the descent, so the change that stopped it is part of that measure:
+there the press must also change the pads beyond the stop frame (``pressed``: the table pushes
+back harder as G goes on down; in free air, after a pattern change, nothing does). A
 force glitch the pads do not confirm, a noise burst or a spike on the pads that no force
 confirms, a single pad: none is a contact. Measurements behind the thresholds: docs/design.md.
 """
@@ -76,6 +80,7 @@ class Evidence:
     overload: bool = False
     slip: bool = False
     calibrated: bool = False
+    pressed: bool = False  # while frozen: the pads changed since the stop frame itself (something pushes back)
 
 
 class ContactDetector:
@@ -102,6 +107,7 @@ class ContactDetector:
         self.frozen = False
         self._history: list[np.ndarray] = []  # the latest images, for the pre-contact image
         self.onset: np.ndarray | None = None  # the pre-contact image while frozen
+        self.at_stop: np.ndarray | None = None  # the image of the frame that stopped the descent
         self.last_change = np.zeros(2)
         self.last_z = np.zeros(2)
         self.onset_z: np.ndarray | None = None  # z against the pre-contact image while frozen
@@ -117,11 +123,12 @@ class ContactDetector:
         k = self.config.agreement_frames
         before = self._history[:-k] or self._history[:1]  # too few frames since calibrating: the oldest
         self.onset = np.mean(before[-self.config.onset_frames:], axis=0) if before else None
+        self.at_stop = self._history[-1] if self._history else None
         self.onset_z, self._recent = None, []
 
     def unfreeze(self) -> None:
         """Back to free air (the suspected contact vanished): touch against the trend again."""
-        self.frozen, self.onset, self.onset_z, self._recent = False, None, None, []
+        self.frozen, self.onset, self.at_stop, self.onset_z, self._recent = False, None, None, None, []
 
     def describe(self) -> str:
         zs = ", ".join(f"{z:+.1f}" for z in self.last_z)
@@ -163,9 +170,12 @@ class ContactDetector:
         self.last_force_change = dF
         self._frame += 1
         moved = self.last_z > c.threshold
-        z_touch = self.last_z
+        z_touch, pressed = self.last_z, False
         if self.frozen and self.onset is not None:
-            self.onset_z = z_touch = (np.abs(img - self.onset).reshape(2, -1).sum(axis=1) - self.l1_mean) / sigma
+            def z(ref):
+                return (np.abs(img - ref).reshape(2, -1).sum(axis=1) - self.l1_mean) / sigma
+            self.onset_z = z_touch = z(self.onset)
+            pressed = bool(np.maximum(z(self.at_stop), 0.0).sum() >= 2 * c.threshold)
         else:
             self._history = [*self._history[-(c.onset_frames + c.agreement_frames - 1):], img]
         self._recent = [*self._recent[-(c.agreement_frames - 1):], np.maximum(z_touch, 0.0)]
@@ -183,4 +193,4 @@ class ContactDetector:
             if dF is not None:
                 self.force_reference += a * dF
         return Evidence(force, touch, tracking_error > c.stall_error,
-                        dF is not None and abs(dF) > c.force_limit, self._slips >= 2, True)
+                        dF is not None and abs(dF) > c.force_limit, self._slips >= 2, True, pressed)

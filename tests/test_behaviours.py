@@ -306,6 +306,40 @@ def test_a_pattern_changed_in_free_air_does_not_confirm_a_later_contact(fingers_
         assert status is Status.SUCCESS and result().contact_height == pytest.approx(CONTACT, abs=0.01)
 
 
+class _ShiftedWithoutWrench(_ShiftedInHand):
+    has_wrench = False
+
+    def wrench(self):
+        return None
+
+
+def test_without_f_t_the_skill_refuses_before_moving_unless_told_otherwise():
+    robot = _ShiftedWithoutWrench(fingers_first=False, contact_height=CONTACT)
+    root = build(robot)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "bad_parameter" and "tactile_only_contact" in error().message and error().phase == "estimate"
+    assert robot.executed == [] and robot.opened_at is None
+
+
+@pytest.mark.parametrize("table", [False, True])
+def test_without_f_t_a_pattern_changed_in_free_air_is_not_a_contact(table):
+    """Without a wrist F/T sensor touch alone stops the descent: a pattern that changed in free air
+    stops it, but pressing on changes nothing more, so no contact is accepted (it was accepted
+    once the press ran out, and the gripper opened in the air). Over a table the press loads the
+    pads further and the object is placed."""
+    robot = _ShiftedWithoutWrench(fingers_first=not table, contact_height=CONTACT if table else None)
+    root = build(robot, max_travel=0.1, tactile_only_contact=True)
+    assert tick_into_descent(root, robot, 0.3)
+    if not table:
+        robot.shift()
+    status = tick_until_done(root, robot)
+    if table:
+        assert status is Status.SUCCESS and result().contact_height == pytest.approx(CONTACT, abs=0.01), error()
+        return
+    assert status is Status.FAILURE and error().code.value == "sensor_invalid" and error().phase == "lower", error()
+    assert read(NS, "contact") is None and robot.opened_at is None
+
+
 def test_release_only_when_the_table_carries_the_object():
     """When the support gives way during the release (a table edge, a falling object), the wrist
     takes the weight back: the gripper ends closed and the run fails with a code."""

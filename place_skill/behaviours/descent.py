@@ -140,7 +140,7 @@ class Descent:
             m = r.kinematics
             T = m.tcp_pose(q)
             self.reactions.append(reaction(wrench, self.free_wrench, T[:3, :3].T @ (m.wrist_pose(q)[:3, 3] - T[:3, 3])))
-        second = ev.force if r.has_wrench else ev.stall or r.motion_state()[0] is not MotionState.RUNNING
+        second = ev.force if r.has_wrench else ev.pressed and (ev.stall or r.motion_state()[0] is not MotionState.RUNNING)
         if ev.touch and second:
             return self._end(contact=self._contact(q))
         dF = d.last_force_change

@@ -57,6 +57,11 @@ class EstimatePlacingNormal(PhaseBehaviour):
             if (why := validate_parameter(k, self.param(k), self._max_descent_speed())) is not None:
                 self._error = (FailureCode.UNKNOWN_ESTIMATOR if k == "estimator" else FailureCode.BAD_PARAMETER, why)
                 return
+        if not self.robot.has_wrench and not self.config.tactile_only_contact:
+            self._error = (FailureCode.BAD_PARAMETER, "this robot has no wrist F/T sensor, and the table contact by touch "
+                                                      "alone is not safe under realistic pads (their free-air creep passes for a "
+                                                      "contact: docs/safety.md); set tactile_only_contact to run anyway")
+            return
         try:
             self._est = self.load_estimator(self.param("estimator"))
         except Exception as exc:  # e.g. a missing or mismatched model file
