@@ -1,9 +1,9 @@
 """A CI-sized fault campaign: the first 30 episodes of the seed-0 campaign (the same episodes the
 300-episode run in docs/safety.md starts with), judged by physics.
 
-The full 300-episode campaign measured 5 unsafe outcomes (docs/safety.md: falls after a slip or a
-spike during the release, a box tipping in the plane of the pads, a 34 N re-close, a release
-1.2 cm up); this test keeps the prefix at zero, so a regression in the safety checks shows here."""
+The full 300-episode campaign measured 1 unsafe outcome on 2026-12-18 (docs/safety.md: episode 90,
+a tabasco tipping over in the plane of the pads after a bad estimate; 5 in earlier versions); this
+test keeps the prefix at zero, so a regression in the safety checks shows here."""
 
 from __future__ import annotations
 
