@@ -72,6 +72,11 @@ class ContactConfig:
             raise ValueError("drift_time_constant must be >= 0 and sample_period > 0")
 
 
+def _l1_distance(img: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Each pad's L1 distance (2,) between a (2, rows, columns) image and a reference image."""
+    return np.abs(img - ref).reshape(2, -1).sum(axis=1)
+
+
 @dataclass(frozen=True)
 class Evidence:
     force: bool = False
@@ -163,7 +168,7 @@ class ContactDetector:
                 return Evidence(force=dF < -c.force, overload=abs(dF) > c.force_limit)
             return Evidence()
         self.last_change = means - self.reference
-        l1 = np.abs(img - self.image).reshape(2, -1).sum(axis=1)
+        l1 = _l1_distance(img, self.image)
         sigma = np.sqrt(self.l1_var + np.maximum(c.sigma_floor * img[0].size, c.sigma_relative_floor * self.reference * img[0].size) ** 2)
         self.last_z = (l1 - self.l1_mean) / sigma
         dF = None if (load is None or self.force_reference is None) else load - self.force_reference
@@ -172,8 +177,8 @@ class ContactDetector:
         moved = self.last_z > c.threshold
         z_touch, pressed = self.last_z, False
         if self.frozen and self.onset is not None:
-            def z(ref):
-                return (np.abs(img - ref).reshape(2, -1).sum(axis=1) - self.l1_mean) / sigma
+            def z(ref):  # as last_z, against another reference image
+                return (_l1_distance(img, ref) - self.l1_mean) / sigma
             self.onset_z = z_touch = z(self.onset)
             pressed = bool(np.maximum(z(self.at_stop), 0.0).sum() >= 2 * c.threshold)
         else:

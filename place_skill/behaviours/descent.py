@@ -5,8 +5,9 @@ validates the streams and feeds the contact detector (``place_skill.contact``) w
 wrist's carried load and the tracking error of the descent (how far G lags behind its command).
 At the first frame of force evidence (without F/T: of touch evidence) it stops, then presses on
 gently (``PRESS_SPEED``, at most ``PRESS_TRAVEL``) and accepts the contact as soon as the other
-evidence agrees (the pads judged against their images just before the stop: ``ContactDetector.freeze``); the press gives up as implausible when the load has dropped by ``PRESS_FORCE``
-without the pads agreeing. A suspected contact whose force vanishes (a glitch) resumes the
+evidence agrees (the pads judged against their images just before the stop:
+``ContactDetector.freeze``); the press gives up as implausible when the load has dropped by
+``PRESS_FORCE`` without the pads agreeing. A suspected contact whose force vanishes (a glitch) resumes the
 descent, at most ``MAX_RESUMES`` times. It stops the robot on every outcome but "keep going".
 With the realistic pads a 1 N object's contact moves them little until the table carries a few
 newtons (measured: left pad -0.4 sigma, right +4.4 sigma at 0.7 N): hence the press.
