@@ -75,6 +75,11 @@ class Robot(Protocol):
     def gripper_opening(self) -> float | None:
         """m between the fingers' closed stops (the sum of the finger joints), None if unknown."""
 
+    # Optional (looked up with getattr; a robot without it skips the release's loose-grip test):
+    # def loosen_grip(self, force: float) -> bool:
+    #     """Keep the fingers where they are but squeeze with only ``force`` N; False if this
+    #     gripper takes no force command (then nothing changed). ``close_gripper`` restores the grasp."""
+
 
 def gripper_pose(robot: Robot, q: np.ndarray | None = None) -> np.ndarray | None:
     """T_WG from the kinematic model at q (default: the current joint positions)."""

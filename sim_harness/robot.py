@@ -100,6 +100,12 @@ class PybulletRobot:
     def set_grip_force(self, force: float) -> None:
         self._grip_force = float(force)
 
+    def loosen_grip(self, force: float) -> bool:
+        """Squeeze with ``force`` N where the fingers are (the grasp force stays for ``close_gripper``)."""
+        self._open_since = None
+        self.world.fingers.close(float(force))
+        return True
+
     def gripper_is_open(self) -> bool:
         if self._open_since is None:
             return False

@@ -13,14 +13,21 @@ while the gripper presses it down by P.
    unloading speed, at most ``unload_travel``, until it does or the press exceeds ``RESEAT_PRESS``;
    still not carried: ``not_supported``, the grip stays closed. Without F/T the accepted contact
    (touch that persisted while holding) counts.
-3. **Open** while watching the wrist: if the table stops carrying ``support_fraction`` of W (the
+3. **Loose-grip test** (robots with ``loosen_grip`` and a known W): for ``LOOSE_FRAMES`` frames
+   the fingers stay where they are but squeeze with a force whose friction can carry at most
+   ``LOOSE_SHARE`` of W. An object that stands on the table does not move; one that hangs in the
+   fingers (their tips, not the object, stand on the table) starts to fall, and the wrist loses
+   more than ``drop_fraction`` of W in every frame: the grasp force is restored at once (the
+   object has slid a few mm) and the phase fails with ``not_supported``. The opening below sees
+   the same fall only once the fingers have left the object, 1-3 cm later (docs/safety.md).
+4. **Open** while watching the wrist: if the table stops carrying ``support_fraction`` of W (the
    gripper takes the load back: the support gave way), or the load drops by more than
    ``drop_fraction`` of W (the object tips against a finger and pushes it up), the gripper
    re-closes and the phase fails with ``object_dropped``.
-4. **Stayed?** After opening, for ``STAY_TIME`` s, nothing may push on the open gripper (a wrist
+5. **Stayed?** After opening, for ``STAY_TIME`` s, nothing may push on the open gripper (a wrist
    force beyond ``LEAN_FORCE`` or a third of W: the object tipping against a finger), else it
    re-closes and fails with ``object_dropped``.
-5. **Re-touch** (``retouch``, on by default): the fingers close again. They must stop within
+6. **Re-touch** (``retouch``, on by default): the fingers close again. They must stop within
    ``RETOUCH_TOLERANCE`` of where they held the object (else ``object_moved``), and the run's
    estimator re-estimates the re-gripped object: no trusted estimate -> ``placement_unconfirmed``;
    its placing axis (sign-free: with the table under it the estimators cannot tell up from down)
@@ -50,6 +57,9 @@ LEAN_FORCE = 0.3  # N
 MIN_WEIGHT = 0.15  # N: lighter loads are below the wrist's resolution; tactile evidence decides
 TACTILE_STAGES = ("unloading", "checking", "retouch")  # the stages that act on the pads (opening and staying watch the wrist)
 ALARM_FRAMES = 3  # frames a release alarm must hold (the object settling as the fingers let go jolts the wrist for ~1)
+LOOSE_SHARE = 0.5  # of W that the loose grip's friction can carry at most (the rest must come from the table)
+LOOSE_FRICTION = 1.0  # highest pad-object friction coefficient assumed when sizing the loose grip
+LOOSE_FRAMES = 2  # frames of the loose-grip test; a falling object shows in both, a standing one in neither (measured)
 
 
 class ReleaseAndRetract(Retouch, PhaseBehaviour):
@@ -104,7 +114,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         return q, tactile, self.load(wrench, q)
 
     def _step(self) -> Status:
-        """The release's stage machine (unloading, reseating, checking, opening, staying, retouch,
+        """The release's stage machine (unloading, reseating, checking, loosening, opening, staying, retouch,
         reopening, leaving, retracting), one stage after the other. (Long: the stages read top-down.)"""
         got = self._read()
         if isinstance(got, Status):
@@ -123,8 +133,15 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
                     return self._reseat(q)
                 return self.fail(FailureCode.NOT_SUPPORTED, why)
             self._closed_at = self.robot.gripper_opening()
+            if self._loosen(f):
+                return Status.RUNNING
             self.robot.open_gripper()
             self._open_force, self._stage = f, "opening"
+        if self._stage == "loosening":
+            if (fell := self._loose_test(f)) is not None:
+                return fell
+            if self._stage == "loosening":
+                return Status.RUNNING
         if self._stage in ("opening", "staying"):
             why = self._not_staying(f)
             self._alarms = self._alarms + 1 if why is not None else 0
@@ -164,6 +181,35 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         self.result().success = True
         self.feedback_message = "released and retracted"
         return Status.SUCCESS
+
+    def _loosen(self, f) -> bool:
+        """Start the loose-grip test (step 3) where it can run; True if it started."""
+        loosen = getattr(self.robot, "loosen_grip", None)
+        if loosen is None or f is None or self.weight is None:
+            return False
+        self._loose_force = LOOSE_SHARE * self.weight / (2.0 * LOOSE_FRICTION)  # two pads
+        if not loosen(self._loose_force):
+            return False
+        self._loose_ref, self._loose_loads, self._stage = f, [], "loosening"
+        self.feedback_message = "testing the support with a loose grip"
+        return True
+
+    def _loose_test(self, f) -> Status | None:
+        """One frame of the loose grip: a failure once every frame lost more than ``drop_fraction``
+        of W (the object falls in the fingers); after LOOSE_FRAMES quiet frames, start opening."""
+        self._loose_loads.append(f)
+        if len(self._loose_loads) < LOOSE_FRAMES:
+            return None
+        lost = min(self._loose_ref - x for x in self._loose_loads)
+        if lost > self.config.drop_fraction * self.weight:
+            self.robot.close_gripper()
+            return self.fail(FailureCode.NOT_SUPPORTED,
+                             f"with the grip loosened to {self._loose_force:.2f} N the wrist lost {lost:.2f} N of the object's "
+                             f"{self.weight:.2f} N: it falls in the fingers, so the fingers, not the object, stand on the "
+                             "table; gripper re-closed")
+        self.robot.open_gripper()
+        self._open_force, self._stage = self._loose_ref, "opening"
+        return None
 
     def _retreat(self, q, distance: float, speed: float) -> bool:
         """Start moving G up; False (with ``_error`` set) when no such motion can be planned."""
