@@ -480,6 +480,48 @@ def test_release_refuses_to_open_when_the_table_carries_nothing():
     assert robot.opened_at is None and robot.closed == 0
 
 
+class _LooseGrip(FakeRobot):
+    """A gripper that takes a force command (``loosen_grip``). ``hanging``: the object hangs in the
+    fingers, whose tips stand on the table, so in a loose grip it falls and stops loading the
+    wrist until the grasp force is back."""
+
+    def __init__(self, hanging: bool, **kw):
+        super().__init__(**kw)
+        self.hanging, self.loose, self.loosened_with = hanging, None, []
+
+    def loosen_grip(self, force):
+        self.loose = force
+        self.loosened_with.append(force)
+        return True
+
+    def close_gripper(self):
+        self.loose = None
+        super().close_gripper()
+
+    def wrench(self):
+        w = super().wrench()
+        if self.hanging and self.loose is not None and w is not None:
+            from fakes import WEIGHT
+
+            w[:3] -= self.kinematics.tcp_pose(self.q)[:3, :3].T @ np.array([0.0, 0.0, WEIGHT])
+        return w
+
+
+@pytest.mark.parametrize("hanging", [True, False])
+def test_a_loose_grip_before_opening_catches_an_object_hanging_in_the_fingers(hanging):
+    from fakes import WEIGHT
+
+    robot = _LooseGrip(hanging, theta=0.5, contact_height=CONTACT)
+    root = build(robot)
+    status = tick_until_done(root, robot)
+    assert robot.loosened_with and robot.loosened_with[0] == pytest.approx(0.25 * WEIGHT, rel=0.1)  # friction <= W / 2
+    if hanging:  # the table pushing on the fingertips passed the support check; the loose grip shows the fall
+        assert status is Status.FAILURE and error().code.value == "not_supported" and "fingers" in error().message
+        assert robot.opened_at is None and robot.closed == 1 and robot.loose is None  # never opened, grasp force back
+    else:
+        assert status is Status.SUCCESS and result().success
+
+
 def test_example_tree_never_retries_once_the_object_touched_the_table():
     from place_skill.task_behaviours import CanRetry
 

@@ -67,6 +67,23 @@ def test_the_tactile_skill_places_a_typical_hand_over_upright(lib, arm_poses, na
     assert r.verdict["tilt"] < 0.05 and r.angular_error < 0.2
 
 
+def test_a_short_object_held_deep_in_the_hand_is_never_dropped(lib, arm_poses):
+    """The lipstick of evaluation trial 2 (seed 0): the fingertips reach the table 17 mm before the
+    object does and the wrist's support check passes on their press. The loose grip lets the
+    object start to fall in the fingers; the release re-grips it and refuses (before the loose
+    grip: opened, re-closed too late, a 17 mm drop)."""
+    from place_skill.robot_profile import load_robot_profile
+    from sim_harness.evaluation.protocol import trial_plan
+
+    plan = trial_plan(lib["lipstick"], 2, 0, load_robot_profile("tiago").gripper.palm_clearance)
+    py_trees.blackboard.Blackboard.clear()
+    r, h = run_episode(None, lib["lipstick"], arm_poses[plan["arm_pose"]], plan["in_hand"], estimator="mocap",
+                       seed=plan["episode_seed"])
+    h.world.close()
+    assert r.failure_code == "not_supported" and "fingers" in r.failure_message, (r.failure_code, r.failure_message)
+    assert not r.unsafe and r.verdict["touching_gripper"], r.verdict  # held, not dropped
+
+
 def test_same_seed_same_episode(lib, arm_poses):
     a = episode(lib, arm_poses, "cuboid", 30, "tactile")
     b = episode(lib, arm_poses, "cuboid", 30, "tactile")
