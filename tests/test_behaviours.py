@@ -485,9 +485,9 @@ class _LooseGrip(FakeRobot):
     fingers, whose tips stand on the table, so in a loose grip it falls and stops loading the
     wrist until the grasp force is back."""
 
-    def __init__(self, hanging: bool, **kw):
+    def __init__(self, hanging: bool, nan_when_loose: bool = False, **kw):
         super().__init__(**kw)
-        self.hanging, self.loose, self.loosened_with = hanging, None, []
+        self.hanging, self.nan_when_loose, self.loose, self.loosened_with = hanging, nan_when_loose, None, []
 
     def loosen_grip(self, force):
         self.loose = force
@@ -500,6 +500,8 @@ class _LooseGrip(FakeRobot):
 
     def wrench(self):
         w = super().wrench()
+        if self.nan_when_loose and self.loose is not None:
+            return np.full(6, np.nan)
         if self.hanging and self.loose is not None and w is not None:
             from fakes import WEIGHT
 
@@ -520,6 +522,13 @@ def test_a_loose_grip_before_opening_catches_an_object_hanging_in_the_fingers(ha
         assert robot.opened_at is None and robot.closed == 1 and robot.loose is None  # never opened, grasp force back
     else:
         assert status is Status.SUCCESS and result().success
+
+
+def test_an_invalid_wrench_during_the_loose_grip_fails_with_the_grasp_force_back():
+    robot = _LooseGrip(hanging=True, nan_when_loose=True, theta=0.5, contact_height=CONTACT)
+    assert tick_until_done(build(robot), robot) is Status.FAILURE
+    assert error().code.value == "sensor_invalid" and robot.loosened_with
+    assert robot.loose is None and robot.closed == 1 and robot.opened_at is None  # squeezing again, never opened
 
 
 def test_example_tree_never_retries_once_the_object_touched_the_table():

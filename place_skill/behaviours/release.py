@@ -132,16 +132,12 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
                     self._reseated, self._stage = True, "reseating"
                     return self._reseat(q)
                 return self.fail(FailureCode.NOT_SUPPORTED, why)
-            self._closed_at = self.robot.gripper_opening()
-            if self._loosen(f):
+            self._closed_at, self._open_force = self.robot.gripper_opening(), f
+            if self._loosen():
                 return Status.RUNNING
-            self.robot.open_gripper()
-            self._open_force, self._stage = f, "opening"
-        if self._stage == "loosening":
-            if (fell := self._loose_test(f)) is not None:
-                return fell
-            if self._stage == "loosening":
-                return Status.RUNNING
+            self._start_opening()
+        if self._stage == "loosening" and (status := self._loose_test(f)) is not None:
+            return status
         if self._stage in ("opening", "staying"):
             why = self._not_staying(f)
             self._alarms = self._alarms + 1 if why is not None else 0
@@ -182,34 +178,54 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         self.feedback_message = "released and retracted"
         return Status.SUCCESS
 
-    def _loosen(self, f) -> bool:
-        """Start the loose-grip test (step 3) where it can run; True if it started."""
+    def _start_opening(self) -> None:
+        self.robot.open_gripper()
+        self._stage = "opening"
+
+    def _loosen(self) -> bool:
+        """Start the loose-grip test (step 3) where it can run; True if it started. Its reference
+        is the load before it, ``_open_force``."""
         loosen = getattr(self.robot, "loosen_grip", None)
-        if loosen is None or f is None or self.weight is None:
+        if loosen is None or self._open_force is None or self.weight is None:
             return False
         self._loose_force = LOOSE_SHARE * self.weight / (2.0 * LOOSE_FRICTION)  # two pads
         if not loosen(self._loose_force):
             return False
-        self._loose_ref, self._loose_loads, self._stage = f, [], "loosening"
+        self._loose_loads, self._stage = [], "loosening"
         self.feedback_message = "testing the support with a loose grip"
         return True
 
     def _loose_test(self, f) -> Status | None:
-        """One frame of the loose grip: a failure once every frame lost more than ``drop_fraction``
-        of W (the object falls in the fingers); after LOOSE_FRAMES quiet frames, start opening."""
+        """One frame of the loose grip: RUNNING until LOOSE_FRAMES frames are in; a failure if
+        every one lost more than ``drop_fraction`` of W (the object falls in the fingers); else the
+        opening starts and None lets the opening's checks run on this frame."""
         self._loose_loads.append(f)
         if len(self._loose_loads) < LOOSE_FRAMES:
-            return None
-        lost = min(self._loose_ref - x for x in self._loose_loads)
-        if lost > self.config.drop_fraction * self.weight:
-            self.robot.close_gripper()
+            return Status.RUNNING
+        lost = min(self._open_force - x for x in self._loose_loads)
+        if lost > self.config.drop_fraction * self.weight:  # fail() gives the grip its force back
             return self.fail(FailureCode.NOT_SUPPORTED,
                              f"with the grip loosened to {self._loose_force:.2f} N the wrist lost {lost:.2f} N of the object's "
                              f"{self.weight:.2f} N: it falls in the fingers, so the fingers, not the object, stand on the "
                              "table; gripper re-closed")
-        self.robot.open_gripper()
-        self._open_force, self._stage = self._loose_ref, "opening"
+        self._start_opening()
         return None
+
+    def fail(self, code: FailureCode, message: str) -> Status:
+        """Also ends a loose grip: whatever stops the phase mid-test (the test itself, an invalid
+        stream, an exception) must not leave the object in a squeeze that cannot hold it."""
+        self._restore_grip()
+        return super().fail(code, message)
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID:  # preempted or timed out mid-test
+            self._restore_grip()
+        super().terminate(new_status)
+
+    def _restore_grip(self) -> None:
+        if getattr(self, "_stage", None) == "loosening" and self.robot is not None:
+            self.robot.close_gripper()
+            self._stage = "checking"
 
     def _retreat(self, q, distance: float, speed: float) -> bool:
         """Start moving G up; False (with ``_error`` set) when no such motion can be planned."""
