@@ -46,6 +46,10 @@ class PlaceConfig:
     # a robot without a wrist F/T sensor must detect the table by touch alone, which the realistic
     # pads' free-air creep fools (docs/safety.md, "Without a wrist F/T sensor"): refused unless True
     tactile_only_contact: bool = False
+    # a press that the wrist feels (PRESS_FORCE) but the pads do not (a thin object sliding along its
+    # axis in the grasp) counts as a contact when the release can run its loose-grip test, which then
+    # decides between the object and the fingertips standing on the table (docs/design.md 22)
+    wrist_only_contact: bool = True
     # verify and correct at contact
     verify_contact: bool = False  # off: measured not to help (docs/design.md, "Verify and correct")
     probe_on_low_confidence: bool = False  # off: needs verify_contact, which is measured not to help
@@ -101,7 +105,7 @@ RANGES: dict[str, tuple] = {
     "slip_threshold": (0.01, 1.5, "float"), "contact_threshold": (1.0, 100.0, "float"), "contact_force": (0.05, 20.0, "float"),
 "contact_calibration_samples": (1, 500, "int"),
     "descent_speed": (1e-3, CARTESIAN_SPEED_LIMIT, "float"), "max_travel": (1e-3, 0.6, "float"),
-    "force_limit": (1.0, 200.0, "float"), "tactile_only_contact": (0, 1, "bool"), "verify_contact": (0, 1, "bool"), "probe_on_low_confidence": (0, 1, "bool"),
+    "force_limit": (1.0, 200.0, "float"), "tactile_only_contact": (0, 1, "bool"), "wrist_only_contact": (0, 1, "bool"), "verify_contact": (0, 1, "bool"), "probe_on_low_confidence": (0, 1, "bool"),
     "edge_offset": (1e-3, 0.1, "float"), "flat_shift": (1e-3, 0.05, "float"), "max_pivot": (0.05, 1.5, "float"),
     "pivot_speed": (0.01, 1.0, "float"), "max_corrections": (0, 10, "int"),
     "retouch": (0, 1, "bool"), "stay_tilt": (0.05, 1.5, "float"),

@@ -60,6 +60,7 @@ class Contact:
     weight: float | None = None  # N the wrist carried just before the contact (the object's weight)
     free_wrench: list[float] | None = None  # the wrist wrench just before the contact (G axes)
     point: list[float] | None = None  # where the table pushes (W, m; ``place_skill.contact_point``), None without F/T
+    pads_agree: bool = True  # False: the wrist's press alone (the release must run its loose-grip test)
 
 
 @dataclass

@@ -531,6 +531,41 @@ def test_an_invalid_wrench_during_the_loose_grip_fails_with_the_grasp_force_back
     assert robot.loose is None and robot.closed == 1 and robot.opened_at is None  # squeezing again, never opened
 
 
+class _SilentPads(_LooseGrip):
+    """A thin object that slides along its axis in the grasp at the table contact: the wrist feels
+    the press, the pads' images do not change."""
+
+    def tactile(self):
+        img = line_image(self.theta)
+        return np.clip(img + 0.002 * self.rng.standard_normal(img.shape), 0, 1).astype(np.float32)
+
+
+@pytest.mark.parametrize("hanging", [False, True])
+def test_a_contact_only_the_wrist_feels_is_released_only_after_the_loose_grip_test(hanging):
+    """The press the wrist feels but the pads do not is a contact where the grip can be loosened:
+    a standing object is placed (the contact says which evidence it rests on), one hanging in the
+    fingers whose tips stand on the table is held (never opened)."""
+    robot = _SilentPads(hanging, theta=0.5, contact_height=CONTACT)
+    status = tick_until_done(build(robot), robot)
+    assert robot.loosened_with  # the loose-grip test ran
+    if hanging:
+        assert status is Status.FAILURE and error().code.value == "not_supported" and error().phase == "release"
+        assert robot.opened_at is None and robot.loose is None
+    else:
+        assert status is Status.SUCCESS and result().success
+        contact = py_trees.blackboard.Blackboard.get("/place_by_touch/contact")
+        assert contact.pads_agree is False and "wrist's press alone" in contact.evidence
+
+
+def test_a_contact_only_the_wrist_feels_is_refused_without_the_loose_grip_test():
+    """Switched off (``wrist_only_contact``), or on a robot that cannot loosen its grip (the
+    fingers-first case of the pattern test above), the same press is refused before opening."""
+    robot = _SilentPads(False, theta=0.5, contact_height=CONTACT)
+    assert tick_until_done(build(robot, wrist_only_contact=False), robot) is Status.FAILURE
+    assert error().code.value == "sensor_invalid" and error().phase == "lower" and "did not agree" in error().message
+    assert robot.opened_at is None and not robot.loosened_with
+
+
 def test_example_tree_never_retries_once_the_object_touched_the_table():
     from place_skill.task_behaviours import CanRetry
 

@@ -6,8 +6,11 @@ wrist's carried load and the tracking error of the descent (how far G lags behin
 At the first frame of force evidence (without F/T: of touch evidence) it stops, then presses on
 gently (``PRESS_SPEED``, at most ``PRESS_TRAVEL``) and accepts the contact as soon as the other
 evidence agrees (the pads judged against their images just before the stop:
-``ContactDetector.freeze``); the press gives up as implausible when the load has dropped by
-``PRESS_FORCE`` without the pads agreeing. A suspected contact whose force vanishes (a glitch) resumes the
+``ContactDetector.freeze``). When the load has dropped by ``PRESS_FORCE`` without the pads
+agreeing (a thin object slides along its axis in the grasp and leaves their images alone), the
+press is accepted as a contact of the wrist alone (``Contact.pads_agree`` False) where the robot
+can loosen its grip (``wrist_only_contact``): the release's loose-grip test then tells the object
+standing on the table from the fingertips standing on it. Elsewhere it is refused as implausible. A suspected contact whose force vanishes (a glitch) resumes the
 descent, at most ``MAX_RESUMES`` times. It stops the robot on every outcome but "keep going".
 With the realistic pads a 1 N object's contact moves them little until the table carries a few
 newtons (measured: left pad -0.4 sigma, right +4.4 sigma at 0.7 N): hence the press.
@@ -146,6 +149,8 @@ class Descent:
             return self._end(contact=self._contact(q))
         dF = d.last_force_change
         if r.has_wrench and dF is not None and dF < -PRESS_FORCE:
+            if self._gone == 0 and self.phase.config.wrist_only_contact and callable(getattr(r, "loosen_grip", None)):
+                return self._end(contact=self._contact(q, pads_agree=False))
             return self._end(code=FailureCode.SENSOR_INVALID,
                              message=f"implausible contact: the wrist's load dropped by {-dF:.1f} N but the pads did not agree "
                                      f"({d.describe()}): the fingers, not the object, may stand on the table")
@@ -181,7 +186,7 @@ class Descent:
 
         return w.update(np.asarray(tactile, dtype=float), None if wrench is None else np.asarray(wrench, dtype=float), now, pose)
 
-    def _contact(self, q: np.ndarray) -> Contact:
+    def _contact(self, q: np.ndarray, pads_agree: bool = True) -> Contact:
         d = self.detector
         weight = d.force_reference  # the load the wrist carried in free air
         fw = None if self.free_wrench is None else self.free_wrench.tolist()
@@ -189,8 +194,9 @@ class Descent:
         z_tcp = float(T[2, 3])
         P_G = contact_point(self.reactions, -PIVOT_DEPTH, T[:3, :3].T @ np.array([0.0, 0.0, 1.0])) if self.reactions else None
         P = None if P_G is None else T[:3, :3] @ P_G + T[:3, 3]
+        evidence = d.describe() if pads_agree else f"the wrist's press alone ({d.describe()})"
         return Contact(self.robot.now(), q.tolist(), z_tcp, d.last_change.tolist(), d.last_force_change, self._lag_at_stop,
-                       d.reference.tolist(), d.describe(), weight, fw, None if P is None else P.tolist())
+                       d.reference.tolist(), evidence, weight, fw, None if P is None else P.tolist(), pads_agree)
 
     def _end(self, contact: Contact | None = None, code: FailureCode | None = None, message: str = "") -> Outcome:
         self.robot.stop()

@@ -13,7 +13,8 @@ while the gripper presses it down by P.
    unloading speed, at most ``unload_travel``, until it does or the press exceeds ``RESEAT_PRESS``;
    still not carried: ``not_supported``, the grip stays closed. Without F/T the accepted contact
    (touch that persisted while holding) counts.
-3. **Loose-grip test** (robots with ``loosen_grip`` and a known W): for ``LOOSE_FRAMES`` frames
+3. **Loose-grip test** (robots with ``loosen_grip`` and a known W; a contact of the wrist's press
+   alone, ``Contact.pads_agree`` False, is released only after it): for ``LOOSE_FRAMES`` frames
    the fingers stay where they are but squeeze with a force whose friction can carry at most
    ``LOOSE_SHARE`` of W. An object that stands on the table does not move; one that hangs in the
    fingers (their tips, not the object, stand on the table) starts to fall, and the wrist loses
@@ -135,6 +136,10 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
             self._closed_at, self._open_force = self.robot.gripper_opening(), f
             if self._loosen():
                 return Status.RUNNING
+            if not self.contact.pads_agree:
+                return self.fail(FailureCode.NOT_SUPPORTED, "the contact rests on the wrist's press alone and the loose-grip "
+                                                            "test cannot run: the fingertips may stand on the table, the "
+                                                            "gripper stays closed")
             self._start_opening()
         if self._stage == "loosening" and (status := self._loose_test(f)) is not None:
             return status
