@@ -126,6 +126,36 @@ def fits_in_hand(spec: ObjectSpec, pose: InHandPose, palm_clearance: float) -> b
     return bool(zmin > -palm_clearance)
 
 
+def placing_protrusion(spec: ObjectSpec, pose: InHandPose, fingers: tuple[float, float, float, float, float]) -> float:
+    """m by which the object's placing face, once turned to face the table, reaches below the
+    fingers' lowest point (negative: the fingertips meet the table first and no lowering can put
+    the object down). ``fingers``: ``motion.description.finger_extent`` of the gripper."""
+    R, t = pose.transform()
+    d = -R[:, 2]  # the placing face's outward normal in G: straight down once aligned
+    face = float((t - R[:, 2] * spec.size[2] / 2) @ d)
+    x_lo, x_hi, z_lo, z_hi, thick = fingers
+    y = spec.grasp_width / 2 + thick
+    corners = np.array([[x, sy * y, z] for x in (x_lo, x_hi) for sy in (-1, 1) for z in (z_lo, z_hi)])
+    return face - float((corners @ d).max())
+
+
+def make_placeable(spec: ObjectSpec, pose: InHandPose, fingers: tuple[float, float, float, float, float],
+                   protrusion: float) -> InHandPose:
+    """``pose`` slid along the object's axis towards the fingertips until its placing face reaches
+    ``protrusion`` m below the fingers (unchanged if it already does). Raises ObjectDoesNotFitError
+    when the object's centre would leave the fingers' faces by then (it would no longer be held)."""
+    short = protrusion - placing_protrusion(spec, pose, fingers)
+    if short <= 0:
+        return pose
+    moved = InHandPose(pose.theta, pose.axial - short, pose.lateral, pose.tilt_x, pose.tilt_z)
+    _, t = moved.transform()
+    x_lo, x_hi, z_lo, z_hi, _ = fingers
+    if not (x_lo < t[0] < x_hi and z_lo < t[2] < z_hi):
+        raise ObjectDoesNotFitError(f"object {spec.name!r} at theta={np.degrees(pose.theta):.1f} deg cannot reach "
+                                    f"{1000 * protrusion:.0f} mm beyond the fingertips while held between them")
+    return moved
+
+
 def sample_in_hand(spec: ObjectSpec, rng: np.random.Generator, theta: float | None, palm_clearance: float) -> InHandPose:
     """A random in-hand pose (theta uniform in +-80 deg unless given) that fits in the hand.
     Raises ObjectDoesNotFitError when none does."""

@@ -55,6 +55,51 @@ def test_trial_plans_depend_on_seed_object_and_index_only(lib):
     assert [trial_plan(lib["cylinder"], t, 0, CLEARANCE)["arm_pose"] for t in range(10)] == [0, 1, 2, 3, 4] * 2
 
 
+def test_trials_hold_the_object_so_that_it_can_be_placed(lib):
+    """The gripper's 80 mm fingers reach below a short object's face at most in-hand angles; a
+    trial then slides the object towards the fingertips until its face reaches 5-15 mm beyond
+    them. Trials whose object already reached beyond the fingers are unchanged."""
+    from motion.description import finger_extent
+    from sim_harness.scenario import placing_protrusion
+
+    fingers = finger_extent()
+    assert fingers == pytest.approx((-0.04, 0.04, -0.04, 0.04, 0.008))  # myrmex_gripper.xml's finger boxes
+    moved = 0
+    for name in ("cylinder", "tabasco", "lipstick"):
+        for t in range(20):
+            old, new = trial_plan(lib[name], t, 0, CLEARANCE), trial_plan(lib[name], t, 0, CLEARANCE, fingers)
+            before = placing_protrusion(lib[name], old["in_hand"], fingers)
+            after = placing_protrusion(lib[name], new["in_hand"], fingers)
+            if before >= 0:
+                assert new == old
+            else:
+                moved += 1
+                assert 0.005 - 1e-6 <= after <= 0.015 + 1e-6 and new["in_hand"].axial < old["in_hand"].axial
+                assert new["in_hand"].theta == old["in_hand"].theta and new["arm_pose"] == old["arm_pose"]
+    assert moved >= 20  # the lipstick (8 cm) meets the table with its fingertips first in 19 of 20 sampled poses
+
+
+def test_placing_protrusion_of_a_lipstick(lib):
+    import numpy as np
+
+    from motion.description import finger_extent
+    from sim_harness.scenario import (
+        InHandPose,
+        ObjectDoesNotFitError,
+        make_placeable,
+        placing_protrusion,
+    )
+
+    fingers, stick = finger_extent(), lib["lipstick"]
+    assert placing_protrusion(stick, InHandPose(0.0), fingers) == pytest.approx(0.0, abs=1e-9)  # 40 mm half-height = 40 mm fingers
+    tilted = InHandPose(np.radians(45))  # the fingers' corner reaches 40 * sqrt(2) mm
+    assert placing_protrusion(stick, tilted, fingers) == pytest.approx(0.04 - 0.04 * np.sqrt(2), abs=1e-6)
+    assert placing_protrusion(stick, make_placeable(stick, tilted, fingers, 0.01), fingers) == pytest.approx(0.01, abs=1e-6)
+    assert make_placeable(stick, InHandPose(0.0, axial=-0.02), fingers, 0.01) == InHandPose(0.0, axial=-0.02)
+    with pytest.raises(ObjectDoesNotFitError, match="beyond the fingertips"):
+        make_placeable(stick, tilted, fingers, 0.06)  # its centre would leave the fingers
+
+
 def test_a_crashing_trial_is_recorded_and_the_run_continues(tmp_path, monkeypatch):
     import sim_harness.episode as ep
 

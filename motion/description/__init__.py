@@ -21,6 +21,8 @@ from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 _ERD_SUBDIR = ("cmeel.prefix", "share", "example-robot-data", "robots")
 _PACKAGE_PREFIX = "package://example-robot-data/robots/"
 GRIPPERS = ("myrmex_gripper",)
@@ -50,6 +52,37 @@ def gripper_xml(name: str = "myrmex_gripper") -> str:
     if name not in GRIPPERS:
         raise DescriptionError(f"unknown gripper {name!r}; known: {', '.join(GRIPPERS)}")
     return resources.files("motion.description").joinpath(f"{name}.xml").read_text()
+
+
+def finger_extent(name: str = "myrmex_gripper") -> tuple[float, float, float, float, float]:
+    """(x_lo, x_hi, z_lo, z_hi, thickness), m: the box in G's x-z plane that holds the collision
+    boxes of the gripper's finger links (those hung on prismatic joints), and how far they reach
+    behind the pad surface along y_G; from the gripper's URDF fragment."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring("<robot>" + re.sub(r"\{\w+\}", "0", gripper_xml(name)) + "</robot>")
+
+    def xyz(el) -> np.ndarray:
+        o = el.find("origin")
+        return np.array([float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()])
+
+    joints = {j.find("child").get("link"): j for j in root.iter("joint")}
+    tcp = next((xyz(j) for j in joints.values() if j.find("child").get("link") == "gripper_tcp_link"), None)
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for link in root.iter("link"):
+        j = joints.get(link.get("name"))
+        if j is None or j.get("type") != "prismatic" or tcp is None:
+            continue
+        for col in link.iter("collision"):
+            box = col.find("geometry/box")
+            if box is None:
+                raise DescriptionError(f"gripper {name!r}: finger {link.get('name')!r} has a collision that is not a box")
+            c = xyz(j) - tcp + xyz(col)
+            half = np.array([float(v) for v in box.get("size").split()]) / 2
+            lo, hi = np.minimum(lo, c - half), np.maximum(hi, c + half)
+    if not np.all(np.isfinite(lo)):
+        raise DescriptionError(f"gripper {name!r}: no finger collision boxes (or no gripper_tcp_link)")
+    return float(lo[0]), float(hi[0]), float(lo[2]), float(hi[2]), float(max(-lo[1], hi[1]))
 
 
 def _cache_dir() -> Path:

@@ -38,9 +38,22 @@ class TrialSetup:
     config: dict = field(default_factory=dict)  # PlaceByTouch options (e.g. verify_contact)
 
 
-def trial_plan(spec, trial: int, seed: int, palm_clearance: float) -> dict:
-    """Arm pose index and in-hand pose of one trial: the same for every method."""
-    from sim_harness.scenario import MAX_INHAND_ANGLE, ObjectDoesNotFitError, sample_in_hand
+PROTRUSION = (0.005, 0.015)  # m: how far a moved trial's placing face reaches beyond the fingertips (drawn)
+
+
+def trial_plan(spec, trial: int, seed: int, palm_clearance: float, fingers: tuple | None = None) -> dict:
+    """Arm pose index and in-hand pose of one trial: the same for every method. With ``fingers``
+    (``motion.description.finger_extent``) the object is held so that it can be placed at all:
+    where the sampled pose would have the fingertips meet the table first, the object slides along
+    its axis until its placing face reaches ``PROTRUSION`` (drawn in that range) beyond them, as a
+    person handing it over for placing would hold it (docs/design.md 22)."""
+    from sim_harness.scenario import (
+        MAX_INHAND_ANGLE,
+        ObjectDoesNotFitError,
+        make_placeable,
+        placing_protrusion,
+        sample_in_hand,
+    )
 
     rng = np.random.default_rng([seed, zlib.crc32(spec.name.encode()), trial])
     k = trial // N_POSES  # the k-th in-hand pose at this arm pose
@@ -49,12 +62,21 @@ def trial_plan(spec, trial: int, seed: int, palm_clearance: float) -> dict:
         theta = -MAX_INHAND_ANGLE + 2 * MAX_INHAND_ANGLE * rng.uniform(lo, hi) / PER_POSE
         try:
             in_hand = sample_in_hand(spec, rng, theta, palm_clearance)
+            if fingers is not None and placing_protrusion(spec, in_hand, fingers) < 0:
+                in_hand = make_placeable(spec, in_hand, fingers, rng.uniform(*PROTRUSION))
             break
         except ObjectDoesNotFitError:
             continue
     else:
         raise ObjectDoesNotFitError(f"{spec.name} fits in the hand at no in-hand angle")
     return {"arm_pose": trial % N_POSES, "in_hand": in_hand, "episode_seed": int(rng.integers(2**31))}
+
+
+def trial_fingers(profile) -> tuple | None:
+    """The finger extent ``trial_plan`` keeps the object beyond (None: the robot's own gripper, unknown)."""
+    from motion.description import finger_extent
+
+    return None if profile.gripper_model is None else finger_extent(profile.gripper_model)
 
 
 _CACHE: dict = {}  # per worker process: estimators by name (models load once per worker)
@@ -74,7 +96,7 @@ def run_trial(task: tuple) -> dict:
     try:
         profile = load_robot_profile(setup.robot)
         spec = load_objects(setup.objects_file)[obj]
-        plan = trial_plan(spec, trial, seed, profile.gripper.palm_clearance)
+        plan = trial_plan(spec, trial, seed, profile.gripper.palm_clearance, trial_fingers(profile))
         ih = plan["in_hand"]
         row.update(arm_pose=plan["arm_pose"], theta_deg=round(float(np.degrees(ih.theta)), 3), axial=round(ih.axial, 5),
                    lateral=round(ih.lateral, 5))
