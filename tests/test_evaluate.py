@@ -79,6 +79,21 @@ def test_trials_hold_the_object_so_that_it_can_be_placed(lib):
     assert moved >= 20  # the lipstick (8 cm) meets the table with its fingertips first in 19 of 20 sampled poses
 
 
+def test_any_grasp_keeps_the_sampled_in_hand_poses(lib, monkeypatch):
+    """``TrialSetup(placeable=False)`` (``evaluate --any-grasp``) runs the protocol of before."""
+    import sim_harness.episode as ep
+    from sim_harness.evaluation.protocol import TrialSetup, run_trial
+
+    def stop(*a, **k):
+        raise RuntimeError("stop before the episode")
+
+    monkeypatch.setattr(ep, "run_episode", stop)
+    old = trial_plan(lib["lipstick"], 2, 0, CLEARANCE)["in_hand"].axial
+    rows = {p: run_trial(("lipstick", "mocap", 2, 0, TrialSetup(placeable=p))) for p in (True, False)}
+    assert rows[False]["axial"] == round(old, 5) and rows[True]["axial"] < rows[False]["axial"] - 0.01
+    assert all(r["failure_code"] == "crash" for r in rows.values())
+
+
 def test_placing_protrusion_of_a_lipstick(lib):
     import numpy as np
 

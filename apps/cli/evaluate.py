@@ -29,6 +29,9 @@ def add_parser(sub) -> None:
     e.add_argument("--perturb", type=finite_float(0, 1.5), default=0.0, help="turn every estimate by +-this many rad about y_G")
     e.add_argument("--verify", action="store_true", help="verify (and correct) the tilt at contact (off by default: measured not to help)")
     e.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
+    e.add_argument("--any-grasp", action="store_true",
+                   help="keep in-hand poses whose fingertips meet the table before the object (default: the object "
+                        "slides to 5-15 mm beyond them; docs/design.md 22)")
     add_batch_args(e, Path("out/eval"))
     e.set_defaults(func=run)
 
@@ -60,9 +63,10 @@ def run(a: argparse.Namespace) -> int:
     command = " ".join(["place-by-touch", "evaluate", "--objects", a.objects, "--methods", a.methods, "--trials", str(a.trials),
                         "--seed", str(a.seed), "--robot", a.robot] + (["--sensor", sensor] if sensor else [])
                        + (["--perturb", str(a.perturb)] if a.perturb else []) + (["--verify"] if a.verify else [])
-                       + (["--probe"] if a.probe else []) + ["--out", str(a.out)])
+                       + (["--probe"] if a.probe else []) + (["--any-grasp"] if a.any_grasp else []) + ["--out", str(a.out)])
     config = {"verify_contact": a.verify, "probe_on_low_confidence": a.probe}
-    setup = TrialSetup(a.robot, sensor, a.objects if a.objects.endswith((".yaml", ".yml")) else None, a.perturb, config)
+    setup = TrialSetup(a.robot, sensor, a.objects if a.objects.endswith((".yaml", ".yml")) else None, a.perturb,
+                       not a.any_grasp, config)
     res = evaluate(objects, methods, a.trials, make_backend(a), a.seed, out, setup, not a.no_progress, command)
     lines = [f"{m:11s} success {100 * s['success_rate']:5.1f} %  mean angular error "
              + ("-" if s["mean_angular_error"] is None else f"{s['mean_angular_error']:.3f} rad") + f"  unsafe {s['unsafe']}"

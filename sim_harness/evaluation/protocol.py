@@ -35,6 +35,7 @@ class TrialSetup:
     sensor: str | None = None
     objects_file: str | None = None
     perturb_estimate: float = 0.0  # rad about y_G, alternating in sign over trials
+    placeable: bool = True  # hold every object so that it can be placed (False: the protocol before 2026-12-19)
     config: dict = field(default_factory=dict)  # PlaceByTouch options (e.g. verify_contact)
 
 
@@ -96,7 +97,8 @@ def run_trial(task: tuple) -> dict:
     try:
         profile = load_robot_profile(setup.robot)
         spec = load_objects(setup.objects_file)[obj]
-        plan = trial_plan(spec, trial, seed, profile.gripper.palm_clearance, trial_fingers(profile))
+        plan = trial_plan(spec, trial, seed, profile.gripper.palm_clearance,
+                          trial_fingers(profile) if setup.placeable else None)
         ih = plan["in_hand"]
         row.update(arm_pose=plan["arm_pose"], theta_deg=round(float(np.degrees(ih.theta)), 3), axial=round(ih.axial, 5),
                    lateral=round(ih.lateral, 5))
