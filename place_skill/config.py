@@ -48,8 +48,9 @@ class PlaceConfig:
     tactile_only_contact: bool = False
     # a press that the wrist feels (PRESS_FORCE) but the pads do not (a thin object sliding along its
     # axis in the grasp) counts as a contact when the release can run its loose-grip test, which then
-    # decides between the object and the fingertips standing on the table (docs/design.md 22)
-    wrist_only_contact: bool = True
+    # decides between the object and the fingertips standing on the table. Off: measured to place
+    # 6 more of 360 tactile trials and to add 2 unsafe outcomes (docs/design.md 22)
+    wrist_only_contact: bool = False
     # verify and correct at contact
     verify_contact: bool = False  # off: measured not to help (docs/design.md, "Verify and correct")
     probe_on_low_confidence: bool = False  # off: needs verify_contact, which is measured not to help

@@ -542,11 +542,11 @@ class _SilentPads(_LooseGrip):
 
 @pytest.mark.parametrize("hanging", [False, True])
 def test_a_contact_only_the_wrist_feels_is_released_only_after_the_loose_grip_test(hanging):
-    """The press the wrist feels but the pads do not is a contact where the grip can be loosened:
+    """Opted in, the press the wrist feels but the pads do not is a contact where the grip can be loosened:
     a standing object is placed (the contact says which evidence it rests on), one hanging in the
     fingers whose tips stand on the table is held (never opened)."""
     robot = _SilentPads(hanging, theta=0.5, contact_height=CONTACT)
-    status = tick_until_done(build(robot), robot)
+    status = tick_until_done(build(robot, wrist_only_contact=True), robot)
     assert robot.loosened_with  # the loose-grip test ran
     if hanging:
         assert status is Status.FAILURE and error().code.value == "not_supported" and error().phase == "release"
@@ -558,10 +558,10 @@ def test_a_contact_only_the_wrist_feels_is_released_only_after_the_loose_grip_te
 
 
 def test_a_contact_only_the_wrist_feels_is_refused_without_the_loose_grip_test():
-    """Switched off (``wrist_only_contact``), or on a robot that cannot loosen its grip (the
+    """Off (``wrist_only_contact``, the default), or on a robot that cannot loosen its grip (the
     fingers-first case of the pattern test above), the same press is refused before opening."""
     robot = _SilentPads(False, theta=0.5, contact_height=CONTACT)
-    assert tick_until_done(build(robot, wrist_only_contact=False), robot) is Status.FAILURE
+    assert tick_until_done(build(robot), robot) is Status.FAILURE
     assert error().code.value == "sensor_invalid" and error().phase == "lower" and "did not agree" in error().message
     assert robot.opened_at is None and not robot.loosened_with
 

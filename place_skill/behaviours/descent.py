@@ -8,9 +8,10 @@ gently (``PRESS_SPEED``, at most ``PRESS_TRAVEL``) and accepts the contact as so
 evidence agrees (the pads judged against their images just before the stop:
 ``ContactDetector.freeze``). When the load has dropped by ``PRESS_FORCE`` without the pads
 agreeing (a thin object slides along its axis in the grasp and leaves their images alone), the
-press is accepted as a contact of the wrist alone (``Contact.pads_agree`` False) where the robot
-can loosen its grip (``wrist_only_contact``): the release's loose-grip test then tells the object
-standing on the table from the fingertips standing on it. Elsewhere it is refused as implausible. A suspected contact whose force vanishes (a glitch) resumes the
+press is accepted as a contact of the wrist alone (``Contact.pads_agree`` False) if asked to
+(``wrist_only_contact``, off by default) and the robot can loosen its grip: the release's
+loose-grip test then tells the object standing on the table from the fingertips standing on it.
+Otherwise it is refused as implausible. A suspected contact whose force vanishes (a glitch) resumes the
 descent, at most ``MAX_RESUMES`` times. It stops the robot on every outcome but "keep going".
 With the realistic pads a 1 N object's contact moves them little until the table carries a few
 newtons (measured: left pad -0.4 sigma, right +4.4 sigma at 0.7 N): hence the press.
