@@ -13,6 +13,7 @@ fingers are symmetric; all gripper links share G's axes.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import re
@@ -54,10 +55,11 @@ def gripper_xml(name: str = "myrmex_gripper") -> str:
     return resources.files("motion.description").joinpath(f"{name}.xml").read_text()
 
 
+@functools.cache
 def finger_extent(name: str = "myrmex_gripper") -> tuple[float, float, float, float, float]:
     """(x_lo, x_hi, z_lo, z_hi, thickness), m: the box in G's x-z plane that holds the collision
     boxes of the gripper's finger links (those hung on prismatic joints), and how far they reach
-    behind the pad surface along y_G; from the gripper's URDF fragment."""
+    behind the pad surface along y_G; from the gripper's URDF fragment (parsed once per name)."""
     import xml.etree.ElementTree as ET
 
     root = ET.fromstring("<robot>" + re.sub(r"\{\w+\}", "0", gripper_xml(name)) + "</robot>")
@@ -66,12 +68,14 @@ def finger_extent(name: str = "myrmex_gripper") -> tuple[float, float, float, fl
         o = el.find("origin")
         return np.array([float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()])
 
-    joints = {j.find("child").get("link"): j for j in root.iter("joint")}
-    tcp = next((xyz(j) for j in joints.values() if j.find("child").get("link") == "gripper_tcp_link"), None)
+    joints = {j.find("child").get("link"): j for j in root.iter("joint")}  # by child link
+    if "gripper_tcp_link" not in joints:
+        raise DescriptionError(f"gripper {name!r}: no gripper_tcp_link")
+    tcp = xyz(joints["gripper_tcp_link"])
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     for link in root.iter("link"):
         j = joints.get(link.get("name"))
-        if j is None or j.get("type") != "prismatic" or tcp is None:
+        if j is None or j.get("type") != "prismatic":
             continue
         for col in link.iter("collision"):
             box = col.find("geometry/box")
@@ -81,7 +85,7 @@ def finger_extent(name: str = "myrmex_gripper") -> tuple[float, float, float, fl
             half = np.array([float(v) for v in box.get("size").split()]) / 2
             lo, hi = np.minimum(lo, c - half), np.maximum(hi, c + half)
     if not np.all(np.isfinite(lo)):
-        raise DescriptionError(f"gripper {name!r}: no finger collision boxes (or no gripper_tcp_link)")
+        raise DescriptionError(f"gripper {name!r}: no finger collision boxes")
     return float(lo[0]), float(hi[0]), float(lo[2]), float(hi[2]), float(max(-lo[1], hi[1]))
 
 
