@@ -557,6 +557,19 @@ def test_a_contact_only_the_wrist_feels_is_released_only_after_the_loose_grip_te
         assert contact.pads_agree is False and "wrist's press alone" in contact.evidence
 
 
+class _SilentPadsNoForceCommand(_SilentPads):
+    def loosen_grip(self, force):
+        super().loosen_grip(force)
+        return False  # the gripper refuses the force command: the loose-grip test cannot run
+
+
+def test_a_contact_only_the_wrist_feels_is_never_opened_on_when_the_loose_grip_cannot_run():
+    robot = _SilentPadsNoForceCommand(False, theta=0.5, contact_height=CONTACT)
+    assert tick_until_done(build(robot, wrist_only_contact=True), robot) is Status.FAILURE
+    assert error().code.value == "not_supported" and error().phase == "release" and "press alone" in error().message
+    assert robot.opened_at is None and robot.stops > 0
+
+
 def test_a_contact_only_the_wrist_feels_is_refused_without_the_loose_grip_test():
     """Off (``wrist_only_contact``, the default), or on a robot that cannot loosen its grip (the
     fingers-first case of the pattern test above), the same press is refused before opening."""
