@@ -51,17 +51,24 @@ class EpisodeResult:
     unsafe: list[str] = field(default_factory=list)
     max_table_force: float = 0.0
     stay_tilt: float | None = None  # rad: the re-touch's re-estimated axis from vertical (PlaceResult.stay_tilt)
+    estimate_status: str | None = None  # of the run's first estimate with a rotation (ok, low_confidence, ...)
+    confidence: float | None = None  # that estimate's confidence (estimator-specific scale, None if it has none)
+    error_probability: float | None = None  # that estimate's error-head probability of being off by > its bound
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
 class _GroundTruth:
-    """on_tick hook: the true placing normal when the estimate first appears on the blackboard."""
+    """on_tick hook: the true placing normal when the estimate first appears on the blackboard, and
+    what the estimator said about that estimate (status, confidence, error probability)."""
 
     def __init__(self, world: SimWorld, namespace: str):
         self.world, self.ns = world, namespace
         self.error: float | None = None
+        self.status: str | None = None
+        self.confidence: float | None = None
+        self.error_probability: float | None = None
 
     def __call__(self, harness, k: int) -> None:
         if self.error is not None:
@@ -69,6 +76,10 @@ class _GroundTruth:
         e, obs = read(self.ns, "estimate"), read(self.ns, "observation")
         if e is not None and e.R_GO is not None and obs is not None and self.world.object is not None:
             self.error = normal_error(obs.R_WG, e.z_p_G, self.world.placing_normal_W())
+            self.status = getattr(e.status, "value", str(e.status))
+            self.confidence = None if e.confidence is None else float(e.confidence)
+            p_err = e.extras.get("error_probability")
+            self.error_probability = None if p_err is None else float(p_err)
 
 
 def run_episode(
@@ -141,6 +152,6 @@ def run_episode(
         verdict.as_dict() if verdict is not None else None, asdict(in_hand), None,
         result.strategy if result else None, result.corrections if result else 0,
         list(result.contact_tilts) if result else [], result.residual_tilt if result else None, list(safety.record.reasons), safety.record.max_table_force,
-        result.stay_tilt if result else None,
+        result.stay_tilt if result else None, truth.status, truth.confidence, truth.error_probability,
     )
     return res, harness

@@ -158,3 +158,19 @@ def test_user_objects_file_and_bad_file(tmp_path):
         capture_output=True, text=True, timeout=300,
     )
     assert r.returncode == 2 and "unknown method" in r.stderr
+
+
+def test_a_row_records_what_the_estimator_said_about_its_estimate(lib):
+    """estimate_status, confidence and error_probability come from the run's first estimate: a
+    refusal by the error head shows a probability above its level, an accepted one below it."""
+    from estimators.error_head import MAX_ERROR_PROBABILITY
+    from sim_harness.evaluation.protocol import TrialSetup, run_trial
+
+    refused = run_trial(("cuboid", "tactile", 15, 0, TrialSetup()))  # seed 0, trial 15: refused (docs/results.md)
+    assert refused["failure_code"] == "low_confidence" and refused["estimate_status"] == "low_confidence"
+    assert refused["error_probability"] > MAX_ERROR_PROBABILITY and refused["angular_error"] is not None
+    accepted = run_trial(("cuboid", "tactile", 0, 0, TrialSetup()))
+    assert accepted["estimate_status"] == "ok" and accepted["error_probability"] <= MAX_ERROR_PROBABILITY
+    assert 0.0 <= accepted["confidence"] <= 1.0
+    mocap = run_trial(("cuboid", "mocap", 0, 0, TrialSetup()))
+    assert mocap["estimate_status"] == "ok" and mocap["error_probability"] is None

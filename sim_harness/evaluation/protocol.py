@@ -20,7 +20,7 @@ import numpy as np
 
 FIELDS = [
     "object", "method", "trial", "arm_pose", "theta_deg", "axial", "lateral", "success", "angular_error",
-    "failure_code", "failure_message", "tree_status", "strategy", "corrections", "contact_tilts", "contact_height",
+    "estimate_status", "confidence", "error_probability", "failure_code", "failure_message", "tree_status", "strategy", "corrections", "contact_tilts", "contact_height",
     "correction_angle", "max_table_force", "stay_tilt", "final_tilt", "unsafe", "sim_time", "wall_time", "error",
 ]
 N_POSES = 5
@@ -109,7 +109,10 @@ def run_trial(task: tuple) -> dict:
         )
         harness.world.close()
         row.update(
-            success=res.success, angular_error=res.angular_error, failure_code=res.failure_code,
+            success=res.success, angular_error=res.angular_error, estimate_status=res.estimate_status,
+            confidence=None if res.confidence is None else round(res.confidence, 4),
+            error_probability=None if res.error_probability is None else round(res.error_probability, 4),
+            failure_code=res.failure_code,
             failure_message=res.failure_message, tree_status=res.tree_status, strategy=res.strategy,
             corrections=res.corrections, contact_tilts=json.dumps([round(t, 4) for t in res.contact_tilts]),
             contact_height=res.contact_height, correction_angle=res.correction_angle,
