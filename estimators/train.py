@@ -36,7 +36,8 @@ class TrainConfig:
     test_fraction: float = 0.2
     seed: int = 0
     stride: int = 2  # the authors' choice; measured: stride 2 beats 1 on our data (0.0138 vs 0.0157 rad) and trains 5x faster
-    window: int = 10
+    window: int = 10  # held-out evaluations in the running mean that picks the kept weights
+    eval_every: int = 10  # batches between held-out evaluations (after every batch, the held-out pass was ~70 % of a run)
     augment: bool = False
     threads: int = 2
     ood_quantile: float = 0.995
@@ -92,8 +93,8 @@ def train(
     """Train one variant. ``on_batch(step, total_steps, train_loss)`` reports progress."""
     if config.variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}")
-    if config.epochs < 1 or config.batch_size < 1 or not config.lr > 0:
-        raise ValueError("epochs and batch_size must be >= 1 and lr > 0")
+    if config.epochs < 1 or config.batch_size < 1 or config.eval_every < 1 or not config.lr > 0:
+        raise ValueError("epochs, batch_size and eval_every must be >= 1 and lr > 0")
     n = len(data["z_gt"])
     if n < 10:
         raise ValueError(f"need at least 10 samples to train, got {n}")
@@ -120,7 +121,7 @@ def _train(data, config: TrainConfig, on_batch, n: int) -> TrainResult:
     g = torch.Generator().manual_seed(config.seed)
     window: deque[float] = deque(maxlen=config.window)
     best, best_state = np.inf, copy.deepcopy(net.state_dict())
-    hist = {"train": [], "test": [], "test_running_mean": []}
+    hist = {"train": [], "test": [], "test_running_mean": [], "test_batch": []}
     steps_per_epoch = int(np.ceil(len(train_idx) / config.batch_size))
     total = steps_per_epoch * config.epochs
     step = 0
@@ -137,17 +138,19 @@ def _train(data, config: TrainConfig, on_batch, n: int) -> TrainResult:
             opt.zero_grad()
             loss.backward()
             opt.step()
-            net.eval()
-            with torch.no_grad():
-                test_loss = float(angular_loss(net(te[0], te[1]), te[2], te[3]).mean())
-            window.append(test_loss)
-            running = float(np.mean(window))
             hist["train"].append(float(loss.detach()))
-            hist["test"].append(test_loss)
-            hist["test_running_mean"].append(running)
-            if len(window) == config.window and running < best:
-                best, best_state = running, copy.deepcopy(net.state_dict())
             step += 1
+            if step % config.eval_every == 0 or step == total:
+                net.eval()
+                with torch.no_grad():
+                    test_loss = float(angular_loss(net(te[0], te[1]), te[2], te[3]).mean())
+                window.append(test_loss)
+                running = float(np.mean(window))
+                hist["test"].append(test_loss)
+                hist["test_running_mean"].append(running)
+                hist["test_batch"].append(step)
+                if len(window) == config.window and running < best:
+                    best, best_state = running, copy.deepcopy(net.state_dict())
             if on_batch is not None:
                 on_batch(step, total, float(loss.detach()))
     if not np.isfinite(best):  # fewer batches than the window

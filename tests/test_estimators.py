@@ -270,11 +270,26 @@ def test_estimating_with_a_shipped_model_does_not_import_torch():
     assert out.stdout.strip() == "False"
 
 
+def test_training_evaluates_the_held_out_set_every_eval_every_batches(recorded):
+    from estimators.train import TrainConfig, train
+
+    data = {k: np.concatenate([recorded[k]] * 4) for k in ("tactile", "wrench", "R_WG", "z_gt")}
+    every = train(data, TrainConfig(epochs=3, batch_size=16, window=2, eval_every=1))
+    sparse = train(data, TrainConfig(epochs=3, batch_size=16, window=2, eval_every=5))
+    total = len(every.history["train"])
+    assert every.history["test_batch"] == list(range(1, total + 1))
+    assert sparse.history["test_batch"] == [*range(5, total + 1, 5), *([total] if total % 5 else [])]
+    assert sparse.history["train"] == every.history["train"]  # evaluating does not change the training itself
+    assert sparse.history["test"] == [every.history["test"][b - 1] for b in sparse.history["test_batch"]]
+    with pytest.raises(ValueError, match="eval_every"):
+        train(data, TrainConfig(epochs=1, eval_every=0))
+
+
 def test_tiny_training_run_lowers_the_loss(recorded):
     from estimators.train import TrainConfig, train
 
     data = {k: np.concatenate([recorded[k]] * 4) for k in ("tactile", "wrench", "R_WG", "z_gt")}
-    res = train(data, TrainConfig(epochs=15, batch_size=16, window=3))
+    res = train(data, TrainConfig(epochs=15, batch_size=16, window=3, eval_every=1))
     h = res.history["test_running_mean"]
     assert res.best_test_loss < 0.7 * h[2]
     assert res.final_test_loss < h[0]
