@@ -32,6 +32,8 @@ def test_a_ci_sized_fault_campaign_has_no_unsafe_outcome_and_codes_every_failure
             assert r["failure_code"] == "preempted", r
         else:
             assert r["tree_status"] == "FAILURE" and r["failure_code"], r
+        if r["failure_code"] == "low_confidence":  # the refused estimate is in the row, with its error
+            assert r["estimate_status"] == "low_confidence" and r["angular_error"], r
     assert "unsafe" in (tmp_path / "report.md").read_text()
 
 
