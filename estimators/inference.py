@@ -65,26 +65,41 @@ class NumpyPlacingNet:
             raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
         self.variant, self.stride, self.hidden, self.pads = variant, stride, hidden, tuple(pads)
         self.w = {k: np.asarray(v, dtype=np.float32) for k, v in weights.items()}
+        # Run-time layout: images channels-last (B, H, W, C), so that a convolution is one matrix
+        # product of its unfolded 3x3 windows (im2col) and the first hidden layer takes the
+        # features in (row, column, channel) order: its columns are permuted once, here.
+        self._kernels = {}
+        self._mlp0 = self.w["mlp.0.weight"].T.copy()  # (n_feat, hidden)
+        if variant != "ft":
+            for layer in ("conv.0", "conv.2"):
+                k = self.w[f"{layer}.weight"]  # (out, in, 3, 3): unfolded windows are (in, 3, 3) per position
+                self._kernels[layer] = np.ascontiguousarray(k.reshape(k.shape[0], -1).T)
+            rows, cols = (conv_output(conv_output(n, stride), stride) for n in pads)
+            n_conv = CHANNELS[2] * rows * cols
+            chw = np.arange(n_conv).reshape(CHANNELS[2], rows, cols)
+            self._mlp0[:n_conv] = self._mlp0[:n_conv][chw.transpose(1, 2, 0).ravel()]
 
     def _conv_relu(self, x: np.ndarray, layer: str) -> np.ndarray:
-        """(B, C_in, H, W) -> (B, C_out, H', W'): valid 3x3 convolution with the stride, then ReLU."""
+        """(B, H, W, C_in) -> (B, H', W', C_out): valid 3x3 convolution with the stride, then ReLU."""
         s = self.stride
-        win = sliding_window_view(x, (KERNEL, KERNEL), axis=(2, 3))[:, :, ::s, ::s]  # (B, C_in, H', W', 3, 3)
-        y = np.einsum("bchwij,ocij->bohw", win, self.w[f"{layer}.weight"], optimize=True)
-        return np.maximum(y + self.w[f"{layer}.bias"][None, :, None, None], 0.0)
+        win = sliding_window_view(x, (KERNEL, KERNEL), axis=(1, 2))[:, ::s, ::s]  # (B, H', W', C_in, 3, 3)
+        b, h, w = win.shape[:3]
+        y = win.reshape(b * h * w, -1) @ self._kernels[layer]
+        y += self.w[f"{layer}.bias"]
+        return np.maximum(y, 0.0, out=y).reshape(b, h, w, -1)
 
     def features(self, tactile: np.ndarray | None, wrench: np.ndarray | None) -> np.ndarray:
         """The last hidden layer's activations (B, hidden). tactile: (B, 2, rows, columns); wrench: (B, 6)."""
         feats = []
         if self.variant != "ft":
-            x = self._conv_relu(self._conv_relu(np.asarray(tactile, dtype=np.float32), "conv.0"), "conv.2")
+            x = np.asarray(tactile, dtype=np.float32).transpose(0, 2, 3, 1)
+            x = self._conv_relu(self._conv_relu(x, "conv.0"), "conv.2")
             feats.append(x.reshape(x.shape[0], -1))
         if self.variant != "tactile":
             feats.append((np.asarray(wrench, dtype=np.float32) - self.w["ft_mean"]) / self.w["ft_std"])
-        h = np.concatenate(feats, axis=1)
-        for layer in ("mlp.0", "mlp.3"):
-            h = np.maximum(h @ self.w[f"{layer}.weight"].T + self.w[f"{layer}.bias"], 0.0)
-        return h
+        h = np.concatenate(feats, axis=1) if len(feats) > 1 else feats[0]
+        h = np.maximum(h @ self._mlp0 + self.w["mlp.0.bias"], 0.0)
+        return np.maximum(h @ self.w["mlp.3.weight"].T + self.w["mlp.3.bias"], 0.0)
 
     def rotation(self, feats: np.ndarray) -> np.ndarray:
         """(B, hidden) -> (B, 3, 3) R^G_O'."""
