@@ -35,7 +35,7 @@ class TrainConfig:
     lr: float = 1e-3
     test_fraction: float = 0.2
     seed: int = 0
-    stride: int = 2  # the authors' choice; measured: stride 2 beats 1 on our data (0.0138 vs 0.0157 rad) and trains 5x faster
+    stride: int = 2  # the authors' choice; stride 1 measured and not adopted (docs/design.md, "Measured and not adopted")
     window: int = 10  # held-out evaluations in the running mean that picks the kept weights
     eval_every: int = 10  # batches between held-out evaluations (after every batch, the held-out pass was ~70 % of a run)
     augment: bool = False

@@ -95,7 +95,8 @@ def table1_markdown(results: dict, command: str, sensor: str) -> str:
     ]
     return (
         "# Table I: held-out test loss by input modality\n\n"
-        "Lowest running mean of the held-out loss over 10 consecutive batches, as in the paper.\n"
+        "Lowest running mean of the held-out loss over 10 consecutive evaluations (the paper: batches;\n"
+        "since 2026-12-19 the held-out set is evaluated every 10 batches, `TrainConfig.eval_every`).\n"
         "Like the paper, this figure selects the checkpoint on the held-out split, so it is optimistic;\n"
         "the placing evaluation (docs/results.md) runs on fresh simulated episodes.\n\n"
         + "\n".join(lines)
