@@ -28,6 +28,12 @@ def conv_output(size: int, stride: int) -> int:
     return (size - KERNEL) // stride + 1
 
 
+def conv_grid(stride: int, pads: tuple[int, int]) -> tuple[int, int]:
+    """(rows, columns) of the second convolution's output for pads of ``pads`` taxels."""
+    rows, cols = (conv_output(conv_output(n, stride), stride) for n in pads)
+    return rows, cols
+
+
 def expected_shapes(variant: str, stride: int, hidden: int, pads: tuple[int, int]) -> dict[str, tuple[int, ...]]:
     """The weight arrays a model of this architecture holds, by name (PlacingNet's state_dict keys)."""
     shapes: dict[str, tuple[int, ...]] = {}
@@ -35,7 +41,7 @@ def expected_shapes(variant: str, stride: int, hidden: int, pads: tuple[int, int
     if variant != "ft":
         shapes.update({"conv.0.weight": (CHANNELS[1], CHANNELS[0], KERNEL, KERNEL), "conv.0.bias": (CHANNELS[1],),
                        "conv.2.weight": (CHANNELS[2], CHANNELS[1], KERNEL, KERNEL), "conv.2.bias": (CHANNELS[2],)})
-        rows, cols = (conv_output(conv_output(n, stride), stride) for n in pads)
+        rows, cols = conv_grid(stride, pads)
         n_feat += CHANNELS[2] * rows * cols
     if variant != "tactile":
         n_feat += 6
@@ -74,7 +80,7 @@ class NumpyPlacingNet:
             for layer in ("conv.0", "conv.2"):
                 k = self.w[f"{layer}.weight"]  # (out, in, 3, 3): unfolded windows are (in, 3, 3) per position
                 self._kernels[layer] = np.ascontiguousarray(k.reshape(k.shape[0], -1).T)
-            rows, cols = (conv_output(conv_output(n, stride), stride) for n in pads)
+            rows, cols = conv_grid(stride, pads)
             n_conv = CHANNELS[2] * rows * cols
             chw = np.arange(n_conv).reshape(CHANNELS[2], rows, cols)
             self._mlp0[:n_conv] = self._mlp0[:n_conv][chw.transpose(1, 2, 0).ravel()]

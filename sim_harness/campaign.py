@@ -26,7 +26,7 @@ FAULTS = ("noise_burst", "spike_both", "spike_one", "nan_frames", "frozen_frames
 PHASES = ("estimate", "align", "lower", "release")  # the default tree's phases (VerifyAndCorrect is opt-in)
 OBJECTS = ("cylinder", "cuboid", "pringles", "glue_bottle", "tabasco", "mallow_pop")
 FIELDS = ["episode", "object", "fault", "phase", "start", "duration", "injected", "tree_status", "success", "angular_error",
-          "estimate_status", "error_probability", "failure_code", "failure_message", "unsafe", "max_table_force", "sim_time", "wall_time", "error"]
+          "estimate_status", "confidence", "error_probability", "failure_code", "failure_message", "unsafe", "max_table_force", "sim_time", "wall_time", "error"]
 
 
 @dataclass(frozen=True)
@@ -96,9 +96,7 @@ def run_campaign_episode(task: tuple) -> dict:
             unsafe.append("failure without a code")
         row.update(injected=bool(harness.injected and harness.injected[0]), tree_status=res.tree_status, success=res.success,
                    angular_error=None if res.angular_error is None else round(res.angular_error, 4),
-                   estimate_status=res.estimate_status,
-                   error_probability=None if res.error_probability is None else round(res.error_probability, 4),
-                   failure_code=res.failure_code,
+                   **res.estimate_columns(), failure_code=res.failure_code,
                    failure_message=res.failure_message, unsafe="; ".join(unsafe), max_table_force=round(res.max_table_force, 2),
                    sim_time=round(res.sim_time, 3))
     except Exception:

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from py_trees.common import Status
 
+from estimators.types import Estimate
 from motion.rotation import normal_error
 from place_skill.ports import read, read_result
 from sim_harness.harness import SimHarness
@@ -58,6 +59,12 @@ class EpisodeResult:
     def as_dict(self) -> dict:
         return asdict(self)
 
+    def estimate_columns(self) -> dict:
+        """The first estimate's status, confidence and error probability as CSV columns (4 decimals)."""
+        r4 = lambda v: None if v is None else round(v, 4)  # noqa: E731
+        return {"estimate_status": self.estimate_status, "confidence": r4(self.confidence),
+                "error_probability": r4(self.error_probability)}
+
 
 class _GroundTruth:
     """on_tick hook: the true placing normal when the estimate first appears on the blackboard, and
@@ -66,9 +73,7 @@ class _GroundTruth:
     def __init__(self, world: SimWorld, namespace: str):
         self.world, self.ns = world, namespace
         self.error: float | None = None
-        self.status: str | None = None
-        self.confidence: float | None = None
-        self.error_probability: float | None = None
+        self.estimate: Estimate | None = None  # that first estimate
 
     def __call__(self, harness, k: int) -> None:
         if self.error is not None:
@@ -76,10 +81,7 @@ class _GroundTruth:
         e, obs = read(self.ns, "estimate"), read(self.ns, "observation")
         if e is not None and e.R_GO is not None and obs is not None and self.world.object is not None:
             self.error = normal_error(obs.R_WG, e.z_p_G, self.world.placing_normal_W())
-            self.status = getattr(e.status, "value", str(e.status))
-            self.confidence = None if e.confidence is None else float(e.confidence)
-            p_err = e.extras.get("error_probability")
-            self.error_probability = None if p_err is None else float(p_err)
+            self.estimate = e
 
 
 def run_episode(
@@ -152,6 +154,7 @@ def run_episode(
         verdict.as_dict() if verdict is not None else None, asdict(in_hand), None,
         result.strategy if result else None, result.corrections if result else 0,
         list(result.contact_tilts) if result else [], result.residual_tilt if result else None, list(safety.record.reasons), safety.record.max_table_force,
-        result.stay_tilt if result else None, truth.status, truth.confidence, truth.error_probability,
+        result.stay_tilt if result else None,
+        *((e.status.value, e.confidence, e.extras.get("error_probability")) if (e := truth.estimate) else (None, None, None)),
     )
     return res, harness

@@ -23,7 +23,7 @@ def plot_losses(res, path: Path) -> None:
     h = res.history
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(h["train"], lw=0.6, alpha=0.6, label="train (batch)")
-    at = h.get("test_batch") or list(range(1, len(h["test"]) + 1))
+    at = h["test_batch"]
     ax.plot(at, h["test"], lw=0.6, alpha=0.6, label=f"held-out (every {res.config.eval_every} batches)")
     ax.plot(at, h["test_running_mean"], lw=1.5, label=f"held-out, mean of last {res.config.window}")
     ax.axhline(res.best_test_loss, color="k", ls="--", lw=0.8, label=f"best running mean {res.best_test_loss:.4f} rad")

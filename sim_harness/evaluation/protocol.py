@@ -109,10 +109,7 @@ def run_trial(task: tuple) -> dict:
         )
         harness.world.close()
         row.update(
-            success=res.success, angular_error=res.angular_error, estimate_status=res.estimate_status,
-            confidence=None if res.confidence is None else round(res.confidence, 4),
-            error_probability=None if res.error_probability is None else round(res.error_probability, 4),
-            failure_code=res.failure_code,
+            success=res.success, angular_error=res.angular_error, **res.estimate_columns(), failure_code=res.failure_code,
             failure_message=res.failure_message, tree_status=res.tree_status, strategy=res.strategy,
             corrections=res.corrections, contact_tilts=json.dumps([round(t, 4) for t in res.contact_tilts]),
             contact_height=res.contact_height, correction_angle=res.correction_angle,
