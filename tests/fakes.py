@@ -26,12 +26,14 @@ class FakeRobot:
     below it the table pushes back with TABLE_STIFFNESS, the wrist's load drops and the pads'
     pattern grows. ``tilt`` (rad): the object touches with an edge 8 cm below G and lies flat only
     once G has turned by that much about the contact (0: it lands flat; then any turn moves the
-    table's reaction 15 mm towards the side going down)."""
+    table's reaction 15 mm towards the side going down). ``face_force`` (N) is added to the table
+    force once the face lies flat and ``face_shift`` (m) is how far the reaction moves then."""
 
     has_wrench = True
     _model = None
 
-    def __init__(self, q=Q_PLACE, theta: float = 0.4, contact_height: float | None = None, tilt: float = 0.0, seed: int = 0):
+    def __init__(self, q=Q_PLACE, theta: float = 0.4, contact_height: float | None = None, tilt: float = 0.0, seed: int = 0,
+                 face_force: float = 0.0, face_shift: float = 0.015):
         if FakeRobot._model is None:
             from place_skill.robot_profile import load_robot_profile
 
@@ -45,6 +47,7 @@ class FakeRobot:
         self.theta = theta
         self.contact_height = contact_height
         self.tilt = tilt
+        self.face_force, self.face_shift = face_force, face_shift
         self._R_contact = None
         self.image = None  # override the tactile image
         self.tactile_on = True
@@ -73,8 +76,17 @@ class FakeRobot:
     def table_force(self) -> float:
         if self.contact_height is None:
             return 0.0
-        z = self.kinematics.tcp_pose(self.q)[2, 3]
-        return max(0.0, (self.contact_height - z) * TABLE_STIFFNESS)
+        T = self.kinematics.tcp_pose(self.q)
+        f = max(0.0, (self.contact_height - T[2, 3]) * TABLE_STIFFNESS)
+        return f + self.face_force if f > 0.0 and self._face_down(T) else f
+
+    def _face_down(self, T) -> bool:
+        """Has G turned about the contact by more than the tilt (the face lies flat)?"""
+        from motion.rotation import rotation_to_axis_angle
+
+        if self._R_contact is None:
+            return False
+        return rotation_to_axis_angle(T[:3, :3] @ self._R_contact.T)[1] > max(self.tilt, 0.005)
 
     def tactile(self):
         if not self.tactile_on:
@@ -110,7 +122,7 @@ class FakeRobot:
         n, turned = rotation_to_axis_angle(T[:3, :3] @ self._R_contact.T)
         if turned > max(self.tilt, 0.005):  # the face carries the load: its centre is on the lowered side
             side = np.cross(n, [0.0, 0.0, 1.0])
-            return self._P + 0.015 * side / max(np.linalg.norm(side), 1e-9)
+            return self._P + self.face_shift * side / max(np.linalg.norm(side), 1e-9)
         return self._P
 
     def mocap(self):

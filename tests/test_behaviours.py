@@ -449,6 +449,15 @@ def test_verify_measures_a_tilt_and_pivots_it_flat():
     assert r.corrections == 1 and r.contact_tilts[0] == pytest.approx(0.12, abs=0.02) and r.residual_tilt == 0.0
 
 
+def test_verify_takes_a_face_slapping_flat_for_a_landing_not_for_excessive_force():
+    """A rigid face lands in one frame: the table force jumps past the force limit while the
+    reaction's centre has not moved yet (the pybullet cylinder: 4.7 -> 18.9 N at the wrist)."""
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.12, face_force=14.0, face_shift=0.0)
+    root = build(robot, verify_contact=True)
+    assert tick_until_done(root, robot) is Status.SUCCESS, error()
+    assert result().contact_tilts[0] == pytest.approx(0.12, abs=0.02) and result().residual_tilt == 0.0
+
+
 def test_verify_fails_when_no_face_lands_within_the_pivot():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=1.0)  # never lands within max_pivot either way
     root = build(robot, max_pivot=0.2, verify_contact=True)

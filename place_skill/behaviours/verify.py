@@ -6,9 +6,11 @@ tilted face can be anywhere under the gripper (a cylinder tilted 16 deg touched 
 measured). What tells an edge from a face is how the contact answers a turn about P: a face
 pressed flat pushes back at once (its support moves towards the side that goes down), an edge lets
 the object turn freely until the rest of its face lands. So the phase pivots the object about P
-(``motion.pivot``) at ``pivot_speed``, first bringing G's side down, and watches the reaction's
-centre: when it moves from P by more than ``flat_shift`` towards the side going down, a face
-carries the load. The turn so far is the measured tilt (``result.contact_tilts``; ~0 for a face
+(``motion.pivot``) about the horizontal grasp axis y_G (an estimate's error is a turn about
+y_G) at ``pivot_speed``, first bringing G's side down, and watches the reaction's
+centre: when it moves from P by more than ``flat_shift`` towards the side going down, or when the
+table force jumps within one frame from its regulated level past ``SLAP_LOAD`` (a rigid face lands
+faster than its centre can be located), a face carries the load. The turn so far is the measured tilt (``result.contact_tilts``; ~0 for a face
 that was flat already) and the face is flat (``residual_tilt`` 0). If ``max_pivot`` passes without
 a landing, the face lies the other way: the pivot turns back and as far the other way. A pivot
 that lifts the object off the table lowers it again slowly and measures anew (at most
@@ -36,6 +38,8 @@ MEASURE_FORCE = 4.0  # N of table force at which the contact point is measured a
 PRESS_SPEED = 0.003  # m/s
 PRESS_TRAVEL = 0.006  # m at most
 LANDED_FRAMES = 2  # consecutive frames the reaction's centre must have moved
+SLAP_LOAD = 2.0 * MEASURE_FORCE  # N of table force, risen by more than SLAP_RISE N within one frame
+SLAP_RISE = 3.0  # from below SLAP_LOAD: a rigid face slapped flat (a slowly rising force is not one)
 PIVOT_DEPTH = 0.08  # m below G: the contact point's height prior
 RELOWER_TRAVEL = 0.02  # m the object is lowered again when a pivot lifted it off
 GUIDE_RADIUS = 0.005  # m: closer than this to the contact point, G gives no pivot direction
@@ -54,6 +58,7 @@ class VerifyAndCorrect(PhaseBehaviour):
 
     def _start(self) -> None:
         self._stage, self._pressing, self._landed, self._lifted, self._wiggled = "measure", False, 0, 0, False
+        self._last_load: float | None = None  # the table force of the previous pivot frame (N)
         self._reactions: list = []
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
@@ -157,15 +162,17 @@ class VerifyAndCorrect(PhaseBehaviour):
         if r.corrections >= self.config.max_corrections:
             return self.fail(FailureCode.TILT_UNCORRECTED, f"the face did not land flat in {r.corrections} correction(s)")
         T = gripper_pose(self.robot, q)
-        # pivot in the vertical plane through P and G; with G right above P (within GUIDE_RADIUS)
-        # that plane is undefined: take the pad plane's (the estimate's errors are turns about y_G)
-        v = np.append(T[:2, 3] - P[:2], 0.0)
-        if np.linalg.norm(v) < GUIDE_RADIUS:
-            v = np.cross(T[:3, 1], [0.0, 0.0, 1.0])
-            if np.linalg.norm(v) < 0.3:
-                return self.fail(FailureCode.TILT_UNCORRECTED, "the grasp axis is not horizontal: no in-plane pivot to correct the tilt")
-        v /= np.linalg.norm(v)
-        self._R0, self._P0, self._n = T[:3, :3], P, np.cross([0.0, 0.0, 1.0], v)  # turning about n lowers G's side
+        # pivot about the horizontal grasp axis through P (an estimate's error is a turn about y_G:
+        # the networks and line fits estimate the axis in the pad plane), G's side first
+        z = np.array([0.0, 0.0, 1.0])
+        n = T[:3, 1] - T[2, 1] * z
+        if np.linalg.norm(n) < 0.3:
+            return self.fail(FailureCode.TILT_UNCORRECTED, "the grasp axis is not horizontal: no in-plane pivot to correct the tilt")
+        n /= np.linalg.norm(n)
+        v = np.cross(n, z)  # turning about +n lowers the +v side
+        if (T[:3, 3] - P) @ v < -GUIDE_RADIUS:
+            n, v = -n, -v
+        self._R0, self._P0, self._n = T[:3, :3], P, n
         self._track = list(self._press)
         r.corrections += 1
         return self._pivot(q, +1, self.config.max_pivot)
@@ -227,11 +234,19 @@ class VerifyAndCorrect(PhaseBehaviour):
 
     def _pivoting(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         dload = self.load(wrench, q) - (self.contact.weight or 0.0)
+        turned = self._turned(q)
+        past_start = self._sense > 0 or turned > 1e-3 and self._passed_start(q)
+        # a rigid face that lands while the force is regulated near MEASURE_FORCE hits the table in
+        # one frame (measured: 4.7 N, then 18.9 N at the wrist 10 ms later, 9.4 N at the table)
+        last, self._last_load = self._last_load, -dload
+        if past_start and last is not None and -dload > SLAP_LOAD and -dload - last > SLAP_RISE and last < SLAP_LOAD:
+            self.robot.stop()
+            self._moving = False
+            self.result().contact_tilts.append(float(turned))
+            return self._done(0.0)
         if dload < -self.config.force_limit:
             return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while pivoting")
         shift = self._shift(q, wrench)
-        turned = self._turned(q)
-        past_start = self._sense > 0 or turned > 1e-3 and self._passed_start(q)
         self._landed = self._landed + 1 if (shift is not None and shift > self.config.flat_shift and past_start) else 0
         landed = self._landed >= LANDED_FRAMES
         self._lifted = self._lifted + 1 if dload > -LIFT_OFF else 0
