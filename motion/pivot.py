@@ -11,10 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from motion import ik
-from motion.errors import IKNotConvergedError, LimitsViolatedError
+from motion.errors import IKNotConvergedError, LimitsViolatedError, ParameterisationError
 from motion.kinematics import RobotModel
 from motion.rotation import axis_angle
 from motion.trajectory import JointTrajectory, paced
+
+CHORD_MAX = np.radians(5.0)  # rad: a turn up to this long may be timed along its joint-space chord
 
 
 def pivot_pose(T_WG: np.ndarray, P_W: np.ndarray, axis_W: np.ndarray, angle: float) -> np.ndarray:
@@ -55,6 +57,13 @@ def pivot_path(model: RobotModel, q0: np.ndarray, P_W: np.ndarray, axis_W: np.nd
     while True:  # the spline through the waypoints may overshoot a joint limit near the end: shorten
         try:
             return paced(wps, limits, abs(angle) / n, speed)
+        except ParameterisationError:
+            # a joint that hardly moves but not evenly (the lift: 7e-5 then 2e-5 m over a 2 deg
+            # chunk, measured) can make TOPP-RA infeasible on the spline; a turn of a few degrees
+            # follows the chord between its ends within a few microns (8 cm x (1 - cos 1 deg))
+            if len(wps) <= 2 or abs(angle) * (len(wps) - 1) / n > CHORD_MAX:
+                raise
+            return paced(wps[[0, -1]], limits, abs(angle) * (len(wps) - 1) / n, speed)
         except LimitsViolatedError:
             if abs(angle) * (len(wps) - 1) / n * 0.75 < min_angle:
                 raise

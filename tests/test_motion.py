@@ -276,3 +276,25 @@ def test_a_goal_whose_timing_breaks_a_limit_gives_way_to_the_next(model, arm_pos
     monkeypatch.setattr(al, "time_parameterise", lambda *a, **k: (_ for _ in ()).throw(LimitsViolatedError("always")))
     with pytest.raises(LimitsViolatedError, match="always"):
         plan_alignment(model, q, zp)
+
+
+def test_a_short_pivot_that_toppra_rejects_on_the_spline_is_timed_along_its_chord():
+    """A 2 deg corrective chunk recorded in an evaluation (cylinder, perturbed 0.3 rad): the lift
+    moves 7e-5 then 2e-5 m and TOPP-RA found no parameterisation of the spline through the three
+    waypoints; the chord between the ends is timed and ends on the pivot pose."""
+    from motion.pivot import pivot_path, pivot_pose
+    from place_skill.robot_profile import load_robot_profile
+
+    m = load_robot_profile("tiago").kinematics()
+    q = np.array([0.23079395507868858, 0.22390172387459814, 0.3931023748971041, -1.4190634274147311,
+                  1.5765823633044247, 1.0246386499451552, -1.2243677043155994, 0.23707100648881274])
+    P = np.array([0.559540385346795, -0.2054602764850987, 0.7587558961829663])
+    axis = np.array([0.9775261859161934, -0.21081403143087882, 0.0])
+    angle = np.radians(2.0)
+    rise = 9.156293685959423e-05
+    traj = pivot_path(m, q, P, axis, angle, 0.1, step=angle / 2, min_angle=angle / 2, rise=rise)
+    T_end, T_goal = m.tcp_pose(traj.positions[-1]), pivot_pose(m.tcp_pose(q), P, axis, angle)
+    T_goal[2, 3] += rise
+    assert np.linalg.norm(T_end[:3, 3] - T_goal[:3, 3]) < 1e-3
+    assert np.linalg.norm(T_end[:3, :3] - T_goal[:3, :3]) < 2e-3
+    assert angle / 0.1 <= traj.duration < 3 * angle / 0.1
