@@ -17,6 +17,10 @@ from motion.rotation import axis_angle
 from motion.trajectory import JointTrajectory, paced
 
 CHORD_MAX = np.radians(5.0)  # rad: a turn up to this long may be timed along its joint-space chord
+# rad or m kept from the joint limits: less than the planner's 0.02, because the alignment's IK
+# leaves joints at that margin and a pivot of one degree from there needs a little of it (a
+# recorded chunk with the lift and arm 6 at 0.02: not reachable; with 0.005: 2 iterations)
+PIVOT_LIMIT_MARGIN = 0.005
 
 
 def pivot_pose(T_WG: np.ndarray, P_W: np.ndarray, axis_W: np.ndarray, angle: float) -> np.ndarray:
@@ -41,7 +45,7 @@ def pivot_path(model: RobotModel, q0: np.ndarray, P_W: np.ndarray, axis_W: np.nd
     T0 = model.tcp_pose(q)
     n = max(2, int(np.ceil(abs(angle) / step)))
     locked = (model.lift_index,) if lock_lift and model.lift_index is not None else ()
-    opts = ik.IKOptions(locked=locked)
+    opts = ik.IKOptions(locked=locked, limit_margin=PIVOT_LIMIT_MARGIN)
     wps = [q]
     for k in range(1, n + 1):
         T = pivot_pose(T0, np.asarray(P_W, dtype=float), np.asarray(axis_W, dtype=float), angle * k / n)

@@ -298,3 +298,21 @@ def test_a_short_pivot_that_toppra_rejects_on_the_spline_is_timed_along_its_chor
     assert np.linalg.norm(T_end[:3, 3] - T_goal[:3, 3]) < 1e-3
     assert np.linalg.norm(T_end[:3, :3] - T_goal[:3, :3]) < 2e-3
     assert angle / 0.1 <= traj.duration < 3 * angle / 0.1
+
+
+def test_a_pivot_starting_at_the_planners_joint_margins_can_still_turn():
+    """A 2 deg chunk recorded in an evaluation (cylinder, perturbed 0.3 rad): the alignment left the
+    lift and arm 6 at the IK's 0.02 limit margin and the first waypoint was out of reach."""
+    from motion.pivot import pivot_path
+    from place_skill.robot_profile import load_robot_profile
+
+    m = load_robot_profile("tiago").kinematics()
+    q = np.array([0.3299999927472218, 1.1636726654141438, 0.5690456547790348, -0.2581691231198688,
+                  1.2195702555367416, 1.2938035300975568, -1.393717685500726, -1.587924770389824])
+    P = np.array([0.6205298912550392, -0.1498428969727471, 0.759819427941674])
+    axis = np.array([0.08568272045888259, 0.9963224736071976, 0.0])
+    angle = np.radians(2.0)
+    traj = pivot_path(m, q, P, axis, angle, 0.1, step=angle / 2, min_angle=angle / 2, rise=-8.845548376018106e-05)
+    lim = m.limits
+    assert np.all(traj.positions >= lim.lower) and np.all(traj.positions <= lim.upper)
+    assert traj.duration >= angle / 0.1
