@@ -174,3 +174,11 @@ def test_a_row_records_what_the_estimator_said_about_its_estimate(lib):
     assert 0.0 <= accepted["confidence"] <= 1.0
     mocap = run_trial(("cuboid", "mocap", 0, 0, TrialSetup()))
     assert mocap["estimate_status"] == "ok" and mocap["error_probability"] is None
+
+
+def test_the_plots_error_bars_never_reach_below_zero_rad():
+    from sim_harness.evaluation.plot import error_bars
+
+    bars = error_bars([0.10, 0.50, 0.0], [0.30, 0.20, 0.0])
+    assert bars.shape == (2, 3)
+    assert bars[0].tolist() == pytest.approx([0.10, 0.20, 0.0]) and bars[1].tolist() == pytest.approx([0.30, 0.20, 0.0])

@@ -7,6 +7,13 @@ from pathlib import Path
 import numpy as np
 
 
+def error_bars(means: list[float], stds: list[float]) -> np.ndarray:
+    """(2, n) lower and upper bar lengths: one standard deviation, the lower clipped at 0 rad (an
+    angular error is never negative)."""
+    m, sd = np.asarray(means, dtype=float), np.asarray(stds, dtype=float)
+    return np.stack([np.minimum(sd, m), sd])
+
+
 def plot(summary: dict, path: Path) -> None:
     import matplotlib
 
@@ -21,7 +28,8 @@ def plot(summary: dict, path: Path) -> None:
     for i, m in enumerate(methods):
         s = [summary["per_object"][o][m] for o in objs]
         axes[0].bar(x + i * w, [100 * (v["success_rate"] or 0) for v in s], w, label=m)
-        axes[1].bar(x + i * w, [v["mean_angular_error"] or 0 for v in s], w, yerr=[v["std_angular_error"] or 0 for v in s], capsize=2)
+        means = [v["mean_angular_error"] or 0 for v in s]
+        axes[1].bar(x + i * w, means, w, yerr=error_bars(means, [v["std_angular_error"] or 0 for v in s]), capsize=2)
     axes[0].set_ylabel("success (%)")
     axes[1].set_ylabel("angular error (rad)")
     axes[1].set_xticks(x + 0.4 - w / 2, objs, rotation=30, ha="right")
