@@ -6,10 +6,13 @@ own handler shuts the context down on a signal, after which no hold command can 
 Ours only leaves the executor; ``on_stop`` (the hold) then runs while the context still works,
 and only then the node and the context go. Any exception out of the executor (measured once in
 ten SIGTERMs under traffic: a RuntimeError) ends the same way, with exit status 0 for a signal.
+SIGUSR1 prints every thread's stack to stderr and lets the node run on (for a node that does not
+exit: the ROS tests send it before they kill one).
 """
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 from collections.abc import Callable
@@ -53,6 +56,8 @@ def spin_until_signal(node, on_stop: Callable[[], None] | None = None, threads: 
 
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
+    if hasattr(signal, "SIGUSR1"):
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     status = 0
     try:
         executor.spin()

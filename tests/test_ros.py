@@ -58,8 +58,12 @@ def stop(*procs: subprocess.Popen, sig=signal.SIGINT) -> list[int]:
     for p in procs:
         try:
             codes.append(p.wait(timeout=15))
-        except subprocess.TimeoutExpired:
+        except subprocess.TimeoutExpired:  # show where it hangs (the node dumps its stacks on SIGUSR1)
+            p.send_signal(signal.SIGUSR1)
+            time.sleep(2.0)
             p.kill()
+            out, _ = p.communicate()
+            print(f"node {p.args[4:5]} did not exit within 15 s of {sig!r}; its output:\n{out}", file=sys.stderr)
             codes.append(-9)
     return codes
 
