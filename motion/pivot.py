@@ -59,16 +59,17 @@ def pivot_path(model: RobotModel, q0: np.ndarray, P_W: np.ndarray, axis_W: np.nd
     wps = np.array(wps)
     limits = model.limits.scaled(model.velocity_scale)
     while True:  # the spline through the waypoints may overshoot a joint limit near the end: shorten
+        turn = abs(angle) * (len(wps) - 1) / n  # rad the waypoints cover
         try:
             return paced(wps, limits, abs(angle) / n, speed)
         except ParameterisationError:
             # a joint that hardly moves but not evenly (the lift: 7e-5 then 2e-5 m over a 2 deg
             # chunk, measured) can make TOPP-RA infeasible on the spline; a turn of a few degrees
             # follows the chord between its ends within a few microns (8 cm x (1 - cos 1 deg))
-            if len(wps) <= 2 or abs(angle) * (len(wps) - 1) / n > CHORD_MAX:
+            if len(wps) <= 2 or turn > CHORD_MAX:
                 raise
-            return paced(wps[[0, -1]], limits, abs(angle) * (len(wps) - 1) / n, speed)
+            return paced(wps[[0, -1]], limits, turn, speed)
         except LimitsViolatedError:
-            if abs(angle) * (len(wps) - 1) / n * 0.75 < min_angle:
+            if turn * 0.75 < min_angle:
                 raise
             wps = wps[: max(2, int(len(wps) * 0.75))]

@@ -78,15 +78,16 @@ class FakeRobot:
             return 0.0
         T = self.kinematics.tcp_pose(self.q)
         f = max(0.0, (self.contact_height - T[2, 3]) * TABLE_STIFFNESS)
-        return f + self.face_force if f > 0.0 and self._face_down(T) else f
+        return f + self.face_force if f > 0.0 and self._face_down(T)[0] else f
 
-    def _face_down(self, T) -> bool:
-        """Has G turned about the contact by more than the tilt (the face lies flat)?"""
+    def _face_down(self, T) -> tuple[bool, np.ndarray | None]:
+        """(has G turned about the contact by more than the tilt, i.e. the face lies flat; the turn's axis)."""
         from motion.rotation import rotation_to_axis_angle
 
         if self._R_contact is None:
-            return False
-        return rotation_to_axis_angle(T[:3, :3] @ self._R_contact.T)[1] > max(self.tilt, 0.005)
+            return False, None
+        n, turned = rotation_to_axis_angle(T[:3, :3] @ self._R_contact.T)
+        return turned > max(self.tilt, 0.005), n
 
     def tactile(self):
         if not self.tactile_on:
@@ -112,15 +113,13 @@ class FakeRobot:
         return w + np.array([0.01, 0.01, 0.01, 1e-4, 1e-4, 1e-4]) * self.rng.standard_normal(6)
 
     def _reaction_point(self, T) -> np.ndarray:
-        from motion.rotation import rotation_to_axis_angle
-
         if self.table_force() <= 0.0:
             self._R_contact = None
             return T[:3, 3]
         if self._R_contact is None:
             self._R_contact, self._P = T[:3, :3].copy(), T[:3, 3] - np.array([0.0, 0.0, 0.08])
-        n, turned = rotation_to_axis_angle(T[:3, :3] @ self._R_contact.T)
-        if turned > max(self.tilt, 0.005):  # the face carries the load: its centre is on the lowered side
+        flat, n = self._face_down(T)
+        if flat:  # the face carries the load: its centre is on the lowered side
             side = np.cross(n, [0.0, 0.0, 1.0])
             return self._P + self.face_shift * side / max(np.linalg.norm(side), 1e-9)
         return self._P

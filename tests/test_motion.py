@@ -278,14 +278,13 @@ def test_a_goal_whose_timing_breaks_a_limit_gives_way_to_the_next(model, arm_pos
         plan_alignment(model, q, zp)
 
 
-def test_a_short_pivot_that_toppra_rejects_on_the_spline_is_timed_along_its_chord():
+def test_a_short_pivot_that_toppra_rejects_on_the_spline_is_timed_along_its_chord(model):
     """A 2 deg corrective chunk recorded in an evaluation (cylinder, perturbed 0.3 rad): the lift
     moves 7e-5 then 2e-5 m and TOPP-RA found no parameterisation of the spline through the three
     waypoints; the chord between the ends is timed and ends on the pivot pose."""
     from motion.pivot import pivot_path, pivot_pose
-    from place_skill.robot_profile import load_robot_profile
 
-    m = load_robot_profile("tiago").kinematics()
+    m = model
     q = np.array([0.23079395507868858, 0.22390172387459814, 0.3931023748971041, -1.4190634274147311,
                   1.5765823633044247, 1.0246386499451552, -1.2243677043155994, 0.23707100648881274])
     P = np.array([0.559540385346795, -0.2054602764850987, 0.7587558961829663])
@@ -300,13 +299,12 @@ def test_a_short_pivot_that_toppra_rejects_on_the_spline_is_timed_along_its_chor
     assert angle / 0.1 <= traj.duration < 3 * angle / 0.1
 
 
-def test_a_pivot_starting_at_the_planners_joint_margins_can_still_turn():
+def test_a_pivot_starting_at_the_planners_joint_margins_can_still_turn(model):
     """A 2 deg chunk recorded in an evaluation (cylinder, perturbed 0.3 rad): the alignment left the
     lift and arm 6 at the IK's 0.02 limit margin and the first waypoint was out of reach."""
     from motion.pivot import pivot_path
-    from place_skill.robot_profile import load_robot_profile
 
-    m = load_robot_profile("tiago").kinematics()
+    m = model
     q = np.array([0.3299999927472218, 1.1636726654141438, 0.5690456547790348, -0.2581691231198688,
                   1.2195702555367416, 1.2938035300975568, -1.393717685500726, -1.587924770389824])
     P = np.array([0.6205298912550392, -0.1498428969727471, 0.759819427941674])

@@ -27,7 +27,7 @@ from py_trees.common import Status
 from motion.descent import cartesian_line, descent_plan
 from motion.errors import MotionError
 from motion.pivot import pivot_path
-from motion.rotation import rotation_to_axis_angle
+from motion.rotation import Z, rotation_to_axis_angle
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.contact_point import MIN_FORCE, contact_point, reaction
 from place_skill.errors import FailureCode, from_exception
@@ -164,12 +164,11 @@ class VerifyAndCorrect(PhaseBehaviour):
         T = gripper_pose(self.robot, q)
         # pivot about the horizontal grasp axis through P (an estimate's error is a turn about y_G:
         # the networks and line fits estimate the axis in the pad plane), G's side first
-        z = np.array([0.0, 0.0, 1.0])
-        n = T[:3, 1] - T[2, 1] * z
+        n = T[:3, 1] - T[2, 1] * Z
         if np.linalg.norm(n) < 0.3:
             return self.fail(FailureCode.TILT_UNCORRECTED, "the grasp axis is not horizontal: no in-plane pivot to correct the tilt")
         n /= np.linalg.norm(n)
-        v = np.cross(n, z)  # turning about +n lowers the +v side
+        v = np.cross(n, Z)  # turning about +n lowers the +v side
         if (T[:3, 3] - P) @ v < -GUIDE_RADIUS:
             n, v = -n, -v
         self._R0, self._P0, self._n = T[:3, :3], P, n
@@ -239,16 +238,12 @@ class VerifyAndCorrect(PhaseBehaviour):
         # a rigid face that lands while the force is regulated near MEASURE_FORCE hits the table in
         # one frame (measured: 4.7 N, then 18.9 N at the wrist 10 ms later, 9.4 N at the table)
         last, self._last_load = self._last_load, -dload
-        if past_start and last is not None and -dload > SLAP_LOAD and -dload - last > SLAP_RISE and last < SLAP_LOAD:
-            self.robot.stop()
-            self._moving = False
-            self.result().contact_tilts.append(float(turned))
-            return self._done(0.0)
-        if dload < -self.config.force_limit:
+        slapped = past_start and last is not None and last < SLAP_LOAD < -dload and -dload - last > SLAP_RISE
+        if dload < -self.config.force_limit and not slapped:
             return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while pivoting")
         shift = self._shift(q, wrench)
         self._landed = self._landed + 1 if (shift is not None and shift > self.config.flat_shift and past_start) else 0
-        landed = self._landed >= LANDED_FRAMES
+        landed = slapped or self._landed >= LANDED_FRAMES
         self._lifted = self._lifted + 1 if dload > -LIFT_OFF else 0
         lifted = self._lifted >= LANDED_FRAMES
         state, why = self.robot.motion_state()
