@@ -451,11 +451,36 @@ def test_verify_measures_a_tilt_and_pivots_it_flat():
 
 def test_verify_takes_a_face_slapping_flat_for_a_landing_not_for_excessive_force():
     """A rigid face lands in one frame: the table force jumps past the force limit while the
-    reaction's centre has not moved yet (the pybullet cylinder: 4.7 -> 18.9 N at the wrist)."""
+    reaction's centre has not moved yet (the pybullet cylinder: 4.7 -> 18.9 N at the wrist), and
+    keeps its load the frame after."""
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.12, face_force=14.0, face_shift=0.0)
     root = build(robot, verify_contact=True)
     assert tick_until_done(root, robot) is Status.SUCCESS, error()
     assert result().contact_tilts[0] == pytest.approx(0.12, abs=0.02) and result().residual_tilt == 0.0
+
+
+def test_verify_takes_a_one_frame_force_spike_while_pivoting_for_a_glitch_not_a_landing():
+    """The slap rule must not let one bad wrench frame end the verification as a landing (and the
+    release then open): the table force jumps by 12 N for one frame and falls back."""
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
+    root = build(robot, verify_contact=True)
+    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    spiked = False
+    for _ in range(20000):
+        root.tick_once()
+        if root.status is not Status.RUNNING:
+            break
+        if not spiked and verify.status is Status.RUNNING and "pivoting (" in verify.feedback_message \
+                and "(0.0 deg)" not in verify.feedback_message:
+            robot.contact_height += 0.004  # 12 N more at the table for one frame
+            robot.advance(0.01)
+            root.tick_once()
+            robot.contact_height -= 0.004
+            spiked = True
+        robot.advance(0.01)
+    assert spiked and root.status is Status.FAILURE
+    assert error().code.value == "sensor_invalid" and error().phase == "verify" and "one frame" in error().message
+    assert robot.opened_at is None and robot.stops >= 1 and result().contact_tilts == []
 
 
 def test_verify_fails_when_no_face_lands_within_the_pivot():

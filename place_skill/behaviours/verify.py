@@ -40,6 +40,8 @@ PRESS_TRAVEL = 0.006  # m at most
 LANDED_FRAMES = 2  # consecutive frames the reaction's centre must have moved
 SLAP_LOAD = 2.0 * MEASURE_FORCE  # N of table force, risen by more than SLAP_RISE N within one frame
 SLAP_RISE = 3.0  # from below SLAP_LOAD: a rigid face slapped flat (a slowly rising force is not one)
+SLAP_HOLD = (MEASURE_FORCE + SLAP_LOAD) / 2  # N the table still carries the frame after, the robot stopped:
+# a face keeps its load, a one-frame glitch of the wrench falls back to the regulated ~4.5 N
 PIVOT_DEPTH = 0.08  # m below G: the contact point's height prior
 RELOWER_TRAVEL = 0.02  # m the object is lowered again when a pivot lifted it off
 GUIDE_RADIUS = 0.005  # m: closer than this to the contact point, G gives no pivot direction
@@ -59,6 +61,7 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _start(self) -> None:
         self._stage, self._pressing, self._landed, self._lifted, self._wiggled = "measure", False, 0, 0, False
         self._last_load: float | None = None  # the table force of the previous pivot frame (N)
+        self._slap: tuple[float, float] | None = None  # (turn in rad, table force in N) at a slap, until confirmed
         self._reactions: list = []
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
@@ -233,17 +236,24 @@ class VerifyAndCorrect(PhaseBehaviour):
 
     def _pivoting(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         dload = self.load(wrench, q) - (self.contact.weight or 0.0)
+        if self._slap is not None:
+            return self._confirm_slap(-dload)
         turned = self._turned(q)
         past_start = self._sense > 0 or turned > 1e-3 and self._passed_start(q)
         # a rigid face that lands while the force is regulated near MEASURE_FORCE hits the table in
-        # one frame (measured: 4.7 N, then 18.9 N at the wrist 10 ms later, 9.4 N at the table)
+        # one frame (measured: 4.7 N, then 18.9 N at the wrist 10 ms later, 9.4 N at the table):
+        # stop at once, and take it for a landing only if the next frame still carries the load
         last, self._last_load = self._last_load, -dload
-        slapped = past_start and last is not None and last < SLAP_LOAD < -dload and -dload - last > SLAP_RISE
-        if dload < -self.config.force_limit and not slapped:
+        if past_start and last is not None and last < SLAP_LOAD < -dload and -dload - last > SLAP_RISE:
+            self.robot.stop()
+            self._moving, self._slap = False, (float(turned), -dload)
+            self.feedback_message = "a face slapped onto the table: confirming its load"
+            return Status.RUNNING
+        if dload < -self.config.force_limit:
             return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while pivoting")
         shift = self._shift(q, wrench)
         self._landed = self._landed + 1 if (shift is not None and shift > self.config.flat_shift and past_start) else 0
-        landed = slapped or self._landed >= LANDED_FRAMES
+        landed = self._landed >= LANDED_FRAMES
         self._lifted = self._lifted + 1 if dload > -LIFT_OFF else 0
         lifted = self._lifted >= LANDED_FRAMES
         state, why = self.robot.motion_state()
@@ -262,6 +272,17 @@ class VerifyAndCorrect(PhaseBehaviour):
         if state is MotionState.DONE:
             return self._next_chunk(q, dload)
         return self.fail(FailureCode.MOTION_FAILED, f"pivot {state.value}: {why}")
+
+    def _confirm_slap(self, load: float) -> Status:
+        """The frame after a slap, the robot stopped: a face that landed keeps the table's load. (Not
+        held to ``force_limit``: the wrist still reads the jolt, 17-18 N for a cylinder whose table
+        force was 9.4 N, measured; the robot has stopped and the release unloads the table next.)"""
+        turned, slap_load = self._slap
+        if load < SLAP_HOLD:
+            return self.fail(FailureCode.SENSOR_INVALID, f"the wrist's load jumped to {slap_load:.1f} N for one frame and fell "
+                                                         f"back to {load:.1f} N while pivoting: no landing to trust")
+        self.result().contact_tilts.append(turned)
+        return self._done(0.0)
 
     def _passed_start(self, q: np.ndarray) -> bool:
         """On the way back: has G turned past its orientation at the contact (about -n)?"""
