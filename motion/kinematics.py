@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from motion.hand_geometry import collision_box_corners
+
 
 @dataclass(frozen=True)
 class JointLimits:
@@ -44,7 +46,8 @@ class RobotModel:
     All other joints of the URDF (wheels, head, fingers) are locked at their neutral value.
     ``acceleration``: limit per planning joint (URDFs rarely give one); ``velocity``: optional
     overrides of the URDF's velocity limits; ``velocity_scale``: fraction of the velocity limits the
-    planner uses while an object is held."""
+    planner uses while an object is held; ``hand_links``: the gripper's links whose collision
+    boxes make up ``hand_points``, their corners in G (m, empty if none given)."""
 
     def __init__(
         self,
@@ -56,6 +59,7 @@ class RobotModel:
         velocity: Mapping[str, float] | None = None,
         velocity_scale: float = 1.0,
         lift_joint: str | None = None,
+        hand_links: Sequence[str] = (),
     ):
         urdf = Path(urdf)
         full = pin.buildModelFromUrdf(str(urdf))
@@ -99,6 +103,22 @@ class RobotModel:
         if lift_joint is not None and lift_joint not in joint_names:
             raise ValueError(f"lift joint {lift_joint!r} is not a planning joint")
         self.lift_index: int | None = None if lift_joint is None else joint_names.index(lift_joint)
+        self.hand_points = self._hand_points(urdf, tuple(hand_links))
+
+    def _hand_points(self, urdf: Path, links: tuple[str, ...]) -> np.ndarray:
+        """The corners of ``links``' collision boxes in G (N, 3), the hand being rigid in G."""
+        if not links:
+            return np.zeros((0, 3))
+        q = pin.neutral(self.model)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        T_GW = self.data.oMf[self.tcp_id].inverse()
+        pts = []
+        for link, corners in collision_box_corners(urdf, links).items():
+            if not self.model.existFrame(link):
+                raise ValueError(f"{urdf}: hand link {link!r} is not in the model")
+            T = (T_GW * self.data.oMf[self.model.getFrameId(link)]).homogeneous
+            pts.append(corners @ T[:3, :3].T + T[:3, 3])
+        return np.vstack(pts)
 
     def _check(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float).reshape(-1)

@@ -137,7 +137,8 @@ class RobotProfile:
         key = f"{self.source}:{self.name}"
         if key not in _MODELS:
             _MODELS[key] = RobotModel(self.urdf(), self.joints, self.tcp_frame, self.wrist_frame, self.acceleration,
-                                      self.velocity, self.velocity_scale, self.lift_joint)
+                                      self.velocity, self.velocity_scale, self.lift_joint,
+                                      (self.gripper.palm_link, *self.gripper.pad_links))
         return _MODELS[key]
 
 

@@ -26,7 +26,8 @@ from py_trees.common import Status
 
 from motion.descent import cartesian_line, descent_plan
 from motion.errors import MotionError
-from motion.pivot import pivot_path
+from motion.hand_geometry import lowest_point
+from motion.pivot import pivot_path, pivot_pose
 from motion.rotation import Z, rotation_to_axis_angle
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.contact_point import MIN_FORCE, contact_point, reaction
@@ -50,6 +51,9 @@ WIGGLE_SPEED = 0.01  # m/s
 PIVOT_CHUNK = np.radians(2.0)  # rad turned between two force corrections
 PIVOT_COMPLIANCE = 1e-4  # m the pivot point rises per N of table force above MEASURE_FORCE
 MAX_RISE = 0.0015  # m of correction per chunk at most
+HAND_CLEARANCE = 0.01  # m the hand's lowest point keeps above the located contact while pivoting:
+# past it the palm or a finger would touch, which the wrist reads as the face landing (measured:
+# a palm corner met the table at 16.6 and 22.5 deg of a turn the wrong way, both read as landings)
 
 
 class VerifyAndCorrect(PhaseBehaviour):
@@ -183,6 +187,9 @@ class VerifyAndCorrect(PhaseBehaviour):
         """Start one chunk of the pivot (PIVOT_CHUNK rad, raised by ``rise`` m); ``budget`` rad are
         left in this sense after it."""
         chunk = min(PIVOT_CHUNK, budget)
+        if not self._hand_clears(q, sense, chunk, rise):
+            return self._sense_spent(q, sense, rise, "the hand would come within "
+                                     f"{HAND_CLEARANCE * 1000:.0f} mm of the table")
         try:
             traj = pivot_path(self.robot.kinematics, q, self._P0, sense * self._n, chunk, self.config.pivot_speed,
                               step=chunk / 2, min_angle=chunk / 2, rise=rise)
@@ -203,10 +210,27 @@ class VerifyAndCorrect(PhaseBehaviour):
         rise = float(np.clip((-dload - MEASURE_FORCE) * PIVOT_COMPLIANCE, -MAX_RISE, MAX_RISE))
         if self._budget > 1e-6:
             return self._pivot(q, self._sense, self._budget, rise)
-        if self._sense > 0:  # no face on G's side: turn back past the start and as far the other way
+        return self._sense_spent(q, self._sense, rise, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg")
+
+    def _sense_spent(self, q: np.ndarray, sense: int, rise: float, why: str) -> Status:
+        """No face landed turning this way: after G's side, turn back past the start and as far the
+        other way; after both, fail."""
+        if sense > 0:
             return self._pivot(q, -1, self._turned(q) + self.config.max_pivot, rise)
-        return self.fail(FailureCode.TILT_UNCORRECTED,
-                         f"pivoted {np.degrees(self.config.max_pivot):.0f} deg either way without a face landing")
+        return self.fail(FailureCode.TILT_UNCORRECTED, f"no face landed turning either way ({why})")
+
+    def _hand_clears(self, q: np.ndarray, sense: int, chunk: float, rise: float) -> bool:
+        """Does the hand stay HAND_CLEARANCE above the contact through the next chunk (or at least
+        not come lower than it is)? The hand is rigid in G; its lowest point is checked at the
+        chunk's end, the turn being short (PIVOT_CHUNK)."""
+        pts = self.robot.kinematics.hand_points
+        if not len(pts):
+            return True
+        T = gripper_pose(self.robot, q)
+        T_end = pivot_pose(T, self._P0, sense * self._n, chunk)
+        T_end[2, 3] += rise
+        low = lowest_point(T_end, pts)
+        return low >= self._P0[2] + HAND_CLEARANCE or low >= lowest_point(T, pts)
 
     def _turned(self, q: np.ndarray) -> float:
         """rad between G now and G at the contact."""
