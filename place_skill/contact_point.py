@@ -24,24 +24,44 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
+class ContactFit:
+    """The least squares of :func:`contact_point` kept as running normal equations, so that a fit
+    over every frame so far costs the same at the thousandth frame as at the first (a pivot
+    refits P each 10 ms tick: a list refit cost 33 ms per tick after 2,500 frames, measured)."""
+
+    def __init__(self) -> None:
+        self._AtA = np.zeros((3, 3))
+        self._Atb = np.zeros(3)
+        self.frames = 0  # frames with a force of at least MIN_FORCE
+
+    def add(self, frame: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """One frame (dF, dtau, o): tau = (P - o) x F = -[F]x P + [F]x o."""
+        dF, dtau, o = (np.asarray(v, dtype=float) for v in frame)
+        if np.linalg.norm(dF) < MIN_FORCE:
+            return
+        A = -_skew(dF)
+        self._AtA += A.T @ A
+        self._Atb += A.T @ (dtau - _skew(dF) @ o)
+        self.frames += 1
+
+    def solve(self, prior_value: float, prior_direction: np.ndarray = np.array([0.0, 0.0, 1.0]),
+              prior_weight: float = 0.5) -> np.ndarray | None:
+        """P with the weak prior (P along ``prior_direction`` at ``prior_value``); None without frames."""
+        if not self.frames:
+            return None
+        d = np.asarray(prior_direction, dtype=float)
+        w2 = prior_weight**2
+        return np.linalg.solve(self._AtA + w2 * np.outer(d, d), self._Atb + w2 * prior_value * d)
+
+
 def contact_point(frames: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], prior_value: float,
                   prior_direction: np.ndarray = np.array([0.0, 0.0, 1.0]), prior_weight: float = 0.5) -> np.ndarray | None:
     """P from frames (dF, dtau, o) all in one frame: the reaction's force and torque about o.
     None when no frame has a force of at least MIN_FORCE."""
-    rows, rhs = [], []
-    for dF, dtau, o in frames:
-        dF, dtau, o = (np.asarray(v, dtype=float) for v in (dF, dtau, o))
-        if np.linalg.norm(dF) < MIN_FORCE:
-            continue
-        # tau = (P - o) x F = -[F]x P + [F]x o
-        rows.append(-_skew(dF))
-        rhs.append(dtau - _skew(dF) @ o)
-    if not rows:
-        return None
-    d = np.asarray(prior_direction, dtype=float)
-    A = np.vstack([*rows, prior_weight * d[None, :]])
-    b = np.concatenate([*rhs, [prior_weight * prior_value]])
-    return np.linalg.lstsq(A, b, rcond=None)[0]
+    fit = ContactFit()
+    for frame in frames:
+        fit.add(frame)
+    return fit.solve(prior_value, prior_direction, prior_weight)
 
 
 def reaction(wrench: np.ndarray, free_wrench: np.ndarray, o_G: np.ndarray):

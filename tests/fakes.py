@@ -11,6 +11,9 @@ from place_skill.robot import MotionState
 Q_PLACE = np.array([0.30, 0.40, 0.58, -1.40, 2.10, -0.50, -0.70, -0.20])
 WEIGHT = 1.0  # N
 TABLE_STIFFNESS = 3000.0  # N/m between the object and the table (fake)
+FRICTION = 0.7  # kinetic friction coefficient of a sliding edge on the table
+SLIDING = 0.002  # m/s: an edge moving slower sticks (a pivot about a point located a little off creeps)
+EDGE_DEPTH = 0.08  # m the object's lowest point lies below G when it first touches (default)
 
 
 def line_image(theta: float, width: float = 0.6, level: float = 0.5) -> np.ndarray:
@@ -24,16 +27,23 @@ def line_image(theta: float, width: float = 0.6, level: float = 0.5) -> np.ndarr
 class FakeRobot:
     """``contact_height``: TCP height (m) at which the object meets the table (None: never);
     below it the table pushes back with TABLE_STIFFNESS, the wrist's load drops and the pads'
-    pattern grows. ``tilt`` (rad): the object touches with an edge 8 cm below G and lies flat only
+    pattern grows. ``tilt`` (rad): the object touches with an edge ``edge_depth`` below G and lies flat only
     once G has turned by that much about the contact (0: it lands flat; then any turn moves the
     table's reaction 15 mm towards the side going down). ``face_force`` (N) is added to the table
-    force once the face lies flat and ``face_shift`` (m) is how far the reaction moves then."""
+    force once the face lies flat and ``face_shift`` (m) is how far the reaction moves then;
+    ``tilt_sense`` +-1: the face lies flat only after a turn that way about the horizontal y_G of
+    the contact (0: either way). The hand (``kinematics.hand_points``) is rigid too: once its
+    lowest point goes below the contact point's height the table pushes it back at its lowest
+    point (``hand_low``: the lowest it came relative to the contact point, m). A sliding edge
+    feels FRICTION: without it only the prior fixes the contact's height along the vertical force
+    (force noise, ``force_noise``, uncorrelated with the torque's pulled it 17 mm off, measured)."""
 
     has_wrench = True
     _model = None
 
     def __init__(self, q=Q_PLACE, theta: float = 0.4, contact_height: float | None = None, tilt: float = 0.0, seed: int = 0,
-                 face_force: float = 0.0, face_shift: float = 0.015):
+                 face_force: float = 0.0, face_shift: float = 0.015, tilt_sense: int = 0,
+                 force_noise: float = 0.01, edge_depth: float = EDGE_DEPTH):
         if FakeRobot._model is None:
             from place_skill.robot_profile import load_robot_profile
 
@@ -47,7 +57,11 @@ class FakeRobot:
         self.theta = theta
         self.contact_height = contact_height
         self.tilt = tilt
-        self.face_force, self.face_shift = face_force, face_shift
+        self.face_force, self.face_shift, self.tilt_sense = face_force, face_shift, tilt_sense
+        self.hand_low = np.inf
+        self._friction = np.zeros(2)  # the table's friction on a sliding edge per N of normal force (W x, y)
+        self.force_noise = force_noise  # N (sigma); the torque's is 1e-4 N m
+        self.edge_depth = edge_depth  # m the object's lowest point lies below G when it first touches
         self._R_contact = None
         self.image = None  # override the tactile image
         self.tactile_on = True
@@ -77,8 +91,29 @@ class FakeRobot:
         if self.contact_height is None:
             return 0.0
         T = self.kinematics.tcp_pose(self.q)
-        f = max(0.0, (self.contact_height - T[2, 3]) * TABLE_STIFFNESS)
-        return f + self.face_force if f > 0.0 and self._face_down(T)[0] else f
+        f = max(0.0, (self.contact_height - self.edge_depth - self._edge(T)[2]) * TABLE_STIFFNESS)
+        f = f + self.face_force if f > 0.0 and self._face_down(T)[0] else f
+        return f + self._hand_force(T)[0]
+
+    def _edge(self, T) -> np.ndarray:
+        """The object's lowest point in W: EDGE_DEPTH below G until it touches, then rigid in G
+        (it slides with G, and stays put while G turns about it)."""
+        if self._R_contact is None:
+            return T[:3, 3] - np.array([0.0, 0.0, self.edge_depth])
+        return T[:3, :3] @ self._E_G + T[:3, 3]
+
+    def _hand_force(self, T) -> tuple[float, np.ndarray]:
+        """(N the table pushes the hand with, the hand's lowest point in W) once an edge touched."""
+        from motion.hand_geometry import lowest_point
+
+        pts = self.kinematics.hand_points
+        if self._R_contact is None or not len(pts):
+            return 0.0, T[:3, 3]
+        low = lowest_point(T, pts)
+        table = self.contact_height - self.edge_depth
+        self.hand_low = min(self.hand_low, low - table)
+        W = pts @ T[:3, :3].T + T[:3, 3]
+        return max(0.0, (table - low) * TABLE_STIFFNESS), W[np.argmin(W[:, 2])]
 
     def _face_down(self, T) -> tuple[bool, np.ndarray | None]:
         """(has G turned about the contact by more than the tilt, i.e. the face lies flat; the turn's axis)."""
@@ -87,7 +122,9 @@ class FakeRobot:
         if self._R_contact is None:
             return False, None
         n, turned = rotation_to_axis_angle(T[:3, :3] @ self._R_contact.T)
-        return turned > max(self.tilt, 0.005), n
+        y = self._R_contact[:, 1] - self._R_contact[2, 1] * np.array([0.0, 0.0, 1.0])
+        right_way = self.tilt_sense == 0 or self.tilt_sense * float(n @ y) > 0
+        return turned > max(self.tilt, 0.005) and right_way, n
 
     def tactile(self):
         if not self.tactile_on:
@@ -106,23 +143,27 @@ class FakeRobot:
         R_WG = T[:3, :3]
         F = self.table_force()
         held = not self.gripper_is_open()  # the fingers hold until fully open; then the wrist feels nothing
-        force_W = np.array([0.0, 0.0, WEIGHT - F if held else 0.0])
+        table = np.array([*(self._friction * F), F]) if held else np.zeros(3)  # the table's push on the object
+        force_W = np.array([0.0, 0.0, WEIGHT if held else 0.0]) - table
         o = self.kinematics.wrist_pose(self.q)[:3, 3]
-        torque_W = np.cross(self._reaction_point(T) - o, np.array([0.0, 0.0, -F if held else 0.0]))
+        torque_W = np.cross(self._reaction_point(T) - o, -table)
         w = np.concatenate([R_WG.T @ force_W, R_WG.T @ torque_W])
-        return w + np.array([0.01, 0.01, 0.01, 1e-4, 1e-4, 1e-4]) * self.rng.standard_normal(6)
+        return w + np.array([*[self.force_noise] * 3, 1e-4, 1e-4, 1e-4]) * self.rng.standard_normal(6)
 
     def _reaction_point(self, T) -> np.ndarray:
         if self.table_force() <= 0.0:
             self._R_contact = None
             return T[:3, 3]
         if self._R_contact is None:
-            self._R_contact, self._P = T[:3, :3].copy(), T[:3, 3] - np.array([0.0, 0.0, 0.08])
+            self._R_contact, self._E_G = T[:3, :3].copy(), T[:3, :3].T @ np.array([0.0, 0.0, -self.edge_depth])
         flat, n = self._face_down(T)
+        point = self._edge(T)
         if flat:  # the face carries the load: its centre is on the lowered side
             side = np.cross(n, [0.0, 0.0, 1.0])
-            return self._P + self.face_shift * side / max(np.linalg.norm(side), 1e-9)
-        return self._P
+            point = point + self.face_shift * side / max(np.linalg.norm(side), 1e-9)
+        f_hand, hand = self._hand_force(T)
+        F = self.table_force()
+        return point + (hand - point) * min(1.0, f_hand / F)
 
     def mocap(self):
         return self.mocap_value
@@ -159,7 +200,11 @@ class FakeRobot:
     def advance(self, dt: float):
         self.t += dt
         if self.traj is not None and self.state is MotionState.RUNNING:
+            before = self._edge(self.kinematics.tcp_pose(self.q))
             self.q, _ = self.traj.sample(self.t - self.t0)
+            slide = (self._edge(self.kinematics.tcp_pose(self.q)) - before)[:2]
+            moving = self._R_contact is not None and np.linalg.norm(slide) > SLIDING * dt  # else it sticks
+            self._friction = -FRICTION * slide / np.linalg.norm(slide) if moving else np.zeros(2)
             if self.t - self.t0 >= self.traj.duration:
                 self.state, self.traj = MotionState.DONE, None
 

@@ -483,6 +483,20 @@ def test_verify_takes_a_one_frame_force_spike_while_pivoting_for_a_glitch_not_a_
     assert robot.opened_at is None and robot.stops >= 1 and result().contact_tilts == []
 
 
+def test_verify_turns_back_before_the_hand_meets_the_table():
+    """The face lies the other way from G's side, and turning G's side down for up to 46 deg
+    brings the hand onto the table at ~43 deg, whose reaction the wrist takes for the face
+    landing (the pybullet palm at 16-33 deg, docs/safety.md). The pivot must not lower the hand
+    within HAND_CLEARANCE of the contact, turn the other way instead and find the face there."""
+    from place_skill.behaviours.verify import HAND_CLEARANCE
+
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=-1, edge_depth=0.07)
+    root = build(robot, verify_contact=True, pivot_speed=0.6, max_pivot=0.8)
+    assert tick_until_done(root, robot) is Status.SUCCESS, error()
+    assert result().contact_tilts[0] == pytest.approx(0.3, abs=0.03) and result().residual_tilt == 0.0
+    assert HAND_CLEARANCE - 0.002 < robot.hand_low < HAND_CLEARANCE + 0.004  # close to the table, not onto it
+
+
 def test_verify_fails_when_no_face_lands_within_the_pivot():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=1.0)  # never lands within max_pivot either way
     root = build(robot, max_pivot=0.2, verify_contact=True)

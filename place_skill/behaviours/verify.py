@@ -21,6 +21,8 @@ there is no contact point: the contact is passed on unverified (``residual_tilt`
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 from py_trees.common import Status
 
@@ -30,7 +32,7 @@ from motion.hand_geometry import lowest_point
 from motion.pivot import pivot_path, pivot_pose
 from motion.rotation import Z, rotation_to_axis_angle
 from place_skill.behaviours.base import PhaseBehaviour
-from place_skill.contact_point import MIN_FORCE, contact_point, reaction
+from place_skill.contact_point import MIN_FORCE, ContactFit, reaction
 from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState, gripper_pose
 
@@ -51,7 +53,7 @@ WIGGLE_SPEED = 0.01  # m/s
 PIVOT_CHUNK = np.radians(2.0)  # rad turned between two force corrections
 PIVOT_COMPLIANCE = 1e-4  # m the pivot point rises per N of table force above MEASURE_FORCE
 MAX_RISE = 0.0015  # m of correction per chunk at most
-HAND_CLEARANCE = 0.01  # m the hand's lowest point keeps above the located contact while pivoting:
+HAND_CLEARANCE = 0.004  # m the hand's lowest point keeps above the located contact while pivoting:
 # past it the palm or a finger would touch, which the wrist reads as the face landing (measured:
 # a palm corner met the table at 16.6 and 22.5 deg of a turn the wrong way, both read as landings)
 
@@ -94,8 +96,14 @@ class VerifyAndCorrect(PhaseBehaviour):
 
     def _locate(self, frames, q: np.ndarray, weight: float = 0.5) -> np.ndarray | None:
         """The contact point in W from reaction frames in G (height prior PIVOT_DEPTH below G)."""
+        fit = ContactFit()
+        for frame in frames:
+            fit.add(frame)
+        return self._solve(fit, q, weight)
+
+    def _solve(self, fit: ContactFit, q: np.ndarray, weight: float) -> np.ndarray | None:
         T = gripper_pose(self.robot, q)
-        P_G = contact_point(frames, -PIVOT_DEPTH, T[:3, :3].T @ np.array([0.0, 0.0, 1.0]), weight)
+        P_G = fit.solve(-PIVOT_DEPTH, T[:3, :3].T @ np.array([0.0, 0.0, 1.0]), weight)
         return None if P_G is None else T[:3, :3] @ P_G + T[:3, 3]
 
     def _done(self, residual: float | None) -> Status:
@@ -179,7 +187,12 @@ class VerifyAndCorrect(PhaseBehaviour):
         if (T[:3, 3] - P) @ v < -GUIDE_RADIUS:
             n, v = -n, -v
         self._R0, self._P0, self._n = T[:3, :3], P, n
-        self._track = list(self._press)
+        pts = self.robot.kinematics.hand_points
+        self._hand_floor = min(P[2] + HAND_CLEARANCE, lowest_point(T, pts)) if len(pts) else -np.inf
+        # the pivot's refit of P: every frame so far but the newest LANDED_FRAMES + 1 (see _shift)
+        self._track_fit, self._track_new, self._tracked = ContactFit(), deque(), 0
+        for frame in self._press:
+            self._track(frame)
         r.corrections += 1
         return self._pivot(q, +1, self.config.max_pivot)
 
@@ -220,9 +233,10 @@ class VerifyAndCorrect(PhaseBehaviour):
         return self.fail(FailureCode.TILT_UNCORRECTED, f"no face landed turning either way ({why})")
 
     def _hand_clears(self, q: np.ndarray, sense: int, chunk: float, rise: float) -> bool:
-        """Does the hand stay HAND_CLEARANCE above the contact through the next chunk (or at least
-        not come lower than it is)? The hand is rigid in G; its lowest point is checked at the
-        chunk's end, the turn being short (PIVOT_CHUNK)."""
+        """Does the hand stay above its floor through the next chunk (or at least not come lower
+        than it is)? The floor is HAND_CLEARANCE above the contact, or the hand's height at the
+        contact if that was lower (turning back towards the start is always allowed). The hand is
+        rigid in G; its lowest point is checked at the chunk's end, the turn being short."""
         pts = self.robot.kinematics.hand_points
         if not len(pts):
             return True
@@ -230,7 +244,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         T_end = pivot_pose(T, self._P0, sense * self._n, chunk)
         T_end[2, 3] += rise
         low = lowest_point(T_end, pts)
-        return low >= self._P0[2] + HAND_CLEARANCE or low >= lowest_point(T, pts)
+        return low >= self._hand_floor - 1e-4 or low >= lowest_point(T, pts)
 
     def _turned(self, q: np.ndarray) -> float:
         """rad between G now and G at the contact."""
@@ -245,18 +259,25 @@ class VerifyAndCorrect(PhaseBehaviour):
         pins P's height, which the press alone leaves uncertain: a 1 cm height error turns a
         friction of half the normal force into a 5 mm false shift, measured)."""
         frame = self._reaction(q, wrench)
-        self._track.append(frame)
+        self._track(frame)
         T = gripper_pose(self.robot, q)
         R = T[:3, :3]
         dF, dtau, o = (R @ v for v in frame)  # in W axes, o relative to G
         if abs(dF[2]) < MIN_FORCE:
             return None
-        fit = self._locate(self._track[: -(LANDED_FRAMES + 1)], q, 0.05) if len(self._track) > 2 * (LANDED_FRAMES + 1) else None
+        fit = self._solve(self._track_fit, q, 0.05) if self._tracked > 2 * (LANDED_FRAMES + 1) else None
         P = (self._P0 if fit is None else fit) - T[:3, 3]  # relative to G, W axes
         tau_P = dtau - np.cross(P - o, dF)
         # a vertical push -f z at P + s v gives tau_P = s f (z x v) = s f n; along n (= y_G) the
         # contact may slide freely: only the component about n counts
         return self._sense * float(tau_P @ self._n) / -dF[2]
+
+    def _track(self, frame) -> None:
+        """Hold the newest LANDED_FRAMES + 1 frames back from the pivot's refit of P."""
+        self._track_new.append(frame)
+        self._tracked += 1
+        if len(self._track_new) > LANDED_FRAMES + 1:
+            self._track_fit.add(self._track_new.popleft())
 
     def _pivoting(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         dload = self.load(wrench, q) - (self.contact.weight or 0.0)
