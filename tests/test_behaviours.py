@@ -497,6 +497,37 @@ def test_verify_turns_back_before_the_hand_meets_the_table():
     assert HAND_CLEARANCE - 0.002 < robot.hand_low < HAND_CLEARANCE + 0.004  # close to the table, not onto it
 
 
+def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch):
+    """The first way runs the arm into its joint limits after 0.1 rad (pivot IK out of reach, as
+    recorded in pybullet at 0.3 rad errors); the face lies the other way and must still be found.
+    The second way failing too keeps its motion code."""
+    import place_skill.behaviours.verify as verify
+    from motion.errors import IKNotConvergedError
+
+    real = verify.pivot_path
+
+    def limited(model, q, P, axis, *a, **kw):
+        R0 = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")._R0
+        from motion.rotation import rotation_to_axis_angle
+
+        ax, turned = rotation_to_axis_angle(model.tcp_pose(q)[:3, :3] @ R0.T)
+        if axis @ R0[:, 1] * (1 if blocked == "first" else -1) > 0 and turned > 0.1:
+            raise IKNotConvergedError("pivot: waypoint 1/2 out of reach", 0.01)
+        return real(model, q, P, axis, *a, **kw)
+
+    monkeypatch.setattr(verify, "pivot_path", limited)
+    blocked = "first"
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=-1)
+    root = build(robot, verify_contact=True, pivot_speed=0.6)
+    assert tick_until_done(root, robot) is Status.SUCCESS, error()
+    assert result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
+    blocked = "second"  # now the face's way is blocked at 0.1 rad: ik_failed, held, not released
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=-1)
+    root = build(robot, verify_contact=True, pivot_speed=0.6)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "ik_failed" and error().phase == "verify" and robot.opened_at is None
+
+
 def test_verify_fails_when_no_face_lands_within_the_pivot():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=1.0)  # never lands within max_pivot either way
     root = build(robot, max_pivot=0.2, verify_contact=True)
@@ -870,3 +901,28 @@ def test_a_probing_run_confirms_standing_by_a_re_estimate_not_by_the_width_alone
     else:
         assert status is Status.SUCCESS, error()
         assert result().stay_tilt is not None  # the re-estimate was made (the fake's probe leaves 0.35 rad)
+
+
+def test_the_running_contact_fit_is_the_least_squares_over_its_frames():
+    """ContactFit's normal equations give contact_point's least squares: a point recovered from
+    frames whose forces turn, and the same answer as numpy's lstsq on the stacked rows."""
+    from place_skill.contact_point import MIN_FORCE, ContactFit, _skew, contact_point
+
+    rng = np.random.default_rng(3)
+    P, o = np.array([0.01, -0.02, -0.08]), np.array([0.0, 0.0, -0.16])
+    frames = []
+    for _ in range(40):
+        F = np.array([*rng.uniform(-2, 2, 2), -4.0])
+        frames.append((F, np.cross(P - o, F) + 1e-4 * rng.standard_normal(3), o))
+    frames.append((np.array([0.1, 0.0, 0.0]), np.zeros(3), o))  # too weak: ignored
+    assert np.linalg.norm(frames[-1][0]) < MIN_FORCE
+    fit = ContactFit()
+    for f in frames:
+        fit.add(f)
+    assert fit.frames == 40
+    got = fit.solve(-0.08, np.array([0.0, 0.0, 1.0]), 0.5)
+    assert np.allclose(got, P, atol=1e-4) and np.allclose(contact_point(frames, -0.08), got)
+    A = np.vstack([*(-_skew(F) for F, _, _ in frames[:-1]), 0.5 * np.array([[0.0, 0.0, 1.0]])])
+    b = np.concatenate([*(t - _skew(F) @ oo for F, t, oo in frames[:-1]), [0.5 * -0.08]])
+    assert np.allclose(np.linalg.lstsq(A, b, rcond=None)[0], got, atol=1e-10)
+    assert ContactFit().solve(-0.08) is None

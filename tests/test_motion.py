@@ -314,3 +314,30 @@ def test_a_pivot_starting_at_the_planners_joint_margins_can_still_turn(model):
     lim = m.limits
     assert np.all(traj.positions >= lim.lower) and np.all(traj.positions <= lim.upper)
     assert traj.duration >= angle / 0.1
+
+
+def test_the_hand_is_the_grippers_collision_boxes_in_G(model, tmp_path):
+    """Palm (30 mm thick, its face 120 mm behind G) and the 80 x 80 mm fingers around G; a turn of
+    G about a point below it lowers the side that goes down (pivot_pose, lowest_point)."""
+    from motion.hand_geometry import collision_box_corners, lowest_point
+    from motion.pivot import pivot_pose
+
+    pts = model.hand_points
+    assert pts.shape == (24, 3)
+    assert pts[:, 2].min() == pytest.approx(-0.15) and pts[:, 2].max() == pytest.approx(0.04)
+    assert np.abs(pts[:, 0]).max() == pytest.approx(0.045)
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])  # approach axis z_G pointing down: the fingertips lowest
+    T[2, 3] = 1.0
+    assert lowest_point(T, pts) == pytest.approx(0.96)
+    turned = pivot_pose(T, np.array([0.0, 0.0, 0.92]), np.array([0.0, 1.0, 0.0]), np.radians(30))
+    assert lowest_point(turned, pts) < 0.96  # a fingertip corner swings down and out
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text('<robot name="r"><link name="a"><collision><geometry><cylinder radius="0.1" length="0.2"/>'
+                    '</geometry></collision></link><link name="b"/></robot>')
+    with pytest.raises(ValueError, match="other than a box"):
+        collision_box_corners(urdf, ["a"])
+    with pytest.raises(ValueError, match="no collision geometry"):
+        collision_box_corners(urdf, ["b"])
+    with pytest.raises(ValueError, match="not found"):
+        collision_box_corners(urdf, ["c"])

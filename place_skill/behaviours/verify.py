@@ -12,7 +12,9 @@ centre: when it moves from P by more than ``flat_shift`` towards the side going 
 table force jumps within one frame from its regulated level past ``SLAP_LOAD`` (a rigid face lands
 faster than its centre can be located), a face carries the load. The turn so far is the measured tilt (``result.contact_tilts``; ~0 for a face
 that was flat already) and the face is flat (``residual_tilt`` 0). If ``max_pivot`` passes without
-a landing, the face lies the other way: the pivot turns back and as far the other way. A pivot
+a landing, or the next chunk would bring the hand (``kinematics.hand_points``) within
+HAND_CLEARANCE of the table, or the arm cannot turn on that way, the face lies the other way: the
+pivot turns back and as far the other way. A pivot
 that lifts the object off the table lowers it again slowly and measures anew (at most
 ``max_corrections`` times); no landing either way fails with ``tilt_uncorrected``. Without F/T
 there is no contact point: the contact is passed on unverified (``residual_tilt`` None). With
@@ -206,9 +208,12 @@ class VerifyAndCorrect(PhaseBehaviour):
         try:
             traj = pivot_path(self.robot.kinematics, q, self._P0, sense * self._n, chunk, self.config.pivot_speed,
                               step=chunk / 2, min_angle=chunk / 2, rise=rise)
-        except (MotionError, ValueError) as exc:
-            return self.fail(from_exception(exc) if isinstance(exc, MotionError) else FailureCode.INTERNAL_ERROR,
-                             f"corrective pivot not possible: {exc}")
+        except MotionError as exc:  # the arm cannot turn on this way (joint limits): try the other
+            if sense > 0:
+                return self._sense_spent(q, sense, rise, f"the arm could not turn on: {exc}")
+            return self.fail(from_exception(exc), f"corrective pivot not possible: {exc}")
+        except ValueError as exc:
+            return self.fail(FailureCode.INTERNAL_ERROR, f"corrective pivot not possible: {exc}")
         self._P0 = self._P0 + np.array([0.0, 0.0, rise])  # the turn goes on about the raised point
         self._sense, self._budget = sense, budget - chunk
         self.execute(traj)
