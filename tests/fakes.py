@@ -151,8 +151,7 @@ class FakeRobot:
         return w + np.array([*[self.force_noise] * 3, 1e-4, 1e-4, 1e-4]) * self.rng.standard_normal(6)
 
     def _reaction_point(self, T) -> np.ndarray:
-        if self.table_force() <= 0.0:
-            self._R_contact = None
+        if self.table_force() <= 0.0:  # in the air; the object keeps the pose in the hand it touched with
             return T[:3, 3]
         if self._R_contact is None:
             self._R_contact, self._E_G = T[:3, :3].copy(), T[:3, :3].T @ np.array([0.0, 0.0, -self.edge_depth])

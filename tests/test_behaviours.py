@@ -528,6 +528,28 @@ def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch):
     assert error().code.value == "ik_failed" and error().phase == "verify" and robot.opened_at is None
 
 
+def test_verify_goes_on_with_the_same_turn_after_a_lift_off():
+    """After 0.1 rad of a 0.3 rad tilt's pivot the object slips 1 cm up in the hand: it leaves the
+    table. The pivot lowers it again, locates the contact against the table's known height, and
+    turns on the same way: the measured tilt is the whole turn since the first contact (a restart
+    from the new contact measured 0.2 rad, the turn left)."""
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
+    root = build(robot, verify_contact=True, pivot_speed=0.3)
+    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    slipped = False
+    for _ in range(6000):
+        root.tick_once()
+        if root.status is not Status.RUNNING:
+            break
+        if not slipped and verify.status is Status.RUNNING and getattr(verify, "_stage", "") == "pivoting" \
+                and verify._turned(robot.q) > 0.1:
+            robot._E_G = robot._E_G + robot.kinematics.tcp_pose(robot.q)[:3, :3].T @ np.array([0.0, 0.0, 0.01])
+            slipped = True
+        robot.advance(0.01)
+    assert slipped and root.status is Status.SUCCESS, error()
+    assert result().corrections == 2 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
+
+
 def test_verify_fails_when_no_face_lands_within_the_pivot():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=1.0)  # never lands within max_pivot either way
     root = build(robot, max_pivot=0.2, verify_contact=True)

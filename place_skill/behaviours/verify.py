@@ -15,8 +15,8 @@ that was flat already) and the face is flat (``residual_tilt`` 0). If ``max_pivo
 a landing, or the next chunk would bring the hand (``kinematics.hand_points``) within
 HAND_CLEARANCE of the table, or the arm cannot turn on that way, the face lies the other way: the
 pivot turns back and as far the other way. A pivot
-that lifts the object off the table lowers it again slowly and measures anew (at most
-``max_corrections`` times); no landing either way fails with ``tilt_uncorrected``. Without F/T
+that lifts the object off the table lowers it again slowly, locates the contact anew against the
+table's height found first, and turns on the same way (at most ``max_corrections`` times); no landing either way fails with ``tilt_uncorrected``. Without F/T
 there is no contact point: the contact is passed on unverified (``residual_tilt`` None). With
 ``verify_contact`` off (and the estimate strategy) the phase succeeds at once.
 """
@@ -47,7 +47,8 @@ SLAP_LOAD = 2.0 * MEASURE_FORCE  # N of table force, risen by more than SLAP_RIS
 SLAP_RISE = 3.0  # from below SLAP_LOAD: a rigid face slapped flat (a slowly rising force is not one)
 SLAP_HOLD = (MEASURE_FORCE + SLAP_LOAD) / 2  # N the table still carries the frame after, the robot stopped:
 # a face keeps its load, a one-frame glitch of the wrench falls back to the regulated ~4.5 N
-PIVOT_DEPTH = 0.08  # m below G: the contact point's height prior
+PIVOT_DEPTH = 0.08  # m below G: the contact point's height prior until the table's height is known
+TABLE_PRIOR_WEIGHT = 5.0  # of the known table height in a later contact fit (the forces' rows weigh ~4 per frame)
 RELOWER_TRAVEL = 0.02  # m the object is lowered again when a pivot lifted it off
 GUIDE_RADIUS = 0.005  # m: closer than this to the contact point, G gives no pivot direction
 WIGGLE = 0.003  # m G slides each way along the pad plane before the contact is located
@@ -70,6 +71,8 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._stage, self._pressing, self._landed, self._lifted, self._wiggled = "measure", False, 0, 0, False
         self._last_load: float | None = None  # the table force of the previous pivot frame (N)
         self._slap: tuple[float, float] | None = None  # (turn in rad, table force in N) at a slap, until confirmed
+        self._table_z: float | None = None  # m (W z) of the table, from the first located contact
+        self._resume: tuple[int, float] | None = None  # (sense, rad left) of a pivot that lifted off
         self._reactions: list = []
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
@@ -96,16 +99,20 @@ class VerifyAndCorrect(PhaseBehaviour):
         T = m.tcp_pose(q)
         return reaction(wrench, self.contact.free_wrench, T[:3, :3].T @ (m.wrist_pose(q)[:3, 3] - T[:3, 3]))
 
-    def _locate(self, frames, q: np.ndarray, weight: float = 0.5) -> np.ndarray | None:
-        """The contact point in W from reaction frames in G (height prior PIVOT_DEPTH below G)."""
+    def _locate(self, frames, q: np.ndarray) -> np.ndarray | None:
+        """The contact point in W from reaction frames in G. Its height prior: PIVOT_DEPTH below G
+        (weakly) at the first contact, then the table's height found there (strongly: the table
+        does not move, and a press without the slide leaves the height to the prior; a re-lowered
+        cuboid's was 32 mm off with the weak guess, measured, and read as a face already flat)."""
         fit = ContactFit()
         for frame in frames:
             fit.add(frame)
-        return self._solve(fit, q, weight)
+        return self._solve(fit, q, 0.5 if self._table_z is None else TABLE_PRIOR_WEIGHT)
 
     def _solve(self, fit: ContactFit, q: np.ndarray, weight: float) -> np.ndarray | None:
         T = gripper_pose(self.robot, q)
-        P_G = fit.solve(-PIVOT_DEPTH, T[:3, :3].T @ np.array([0.0, 0.0, 1.0]), weight)
+        below = -PIVOT_DEPTH if self._table_z is None else self._table_z - T[2, 3]
+        P_G = fit.solve(below, T[:3, :3].T @ np.array([0.0, 0.0, 1.0]), weight)
         return None if P_G is None else T[:3, :3] @ P_G + T[:3, 3]
 
     def _done(self, residual: float | None) -> Status:
@@ -175,9 +182,19 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._press, self._reactions = self._reactions, []
         if P is None:
             return self.fail(FailureCode.SENSOR_INVALID, "the table force at contact is too weak to locate the contact")
+        if self._table_z is None:
+            self._table_z = float(P[2])
         r = self.result()
         if r.corrections >= self.config.max_corrections:
             return self.fail(FailureCode.TILT_UNCORRECTED, f"the face did not land flat in {r.corrections} correction(s)")
+        if self._resume is not None:  # lowered again after a lift-off: the same pivot goes on about the new P
+            sense, budget = self._resume
+            self._resume, self._P0, self._last_load = None, P, None
+            self._start_track()
+            r.corrections += 1
+            if budget <= 1e-6:
+                return self._sense_spent(q, sense, 0.0, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg")
+            return self._pivot(q, sense, budget)
         T = gripper_pose(self.robot, q)
         # pivot about the horizontal grasp axis through P (an estimate's error is a turn about y_G:
         # the networks and line fits estimate the axis in the pad plane), G's side first
@@ -191,10 +208,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._R0, self._P0, self._n = T[:3, :3], P, n
         pts = self.robot.kinematics.hand_points
         self._hand_floor = min(P[2] + HAND_CLEARANCE, lowest_point(T, pts)) if len(pts) else -np.inf
-        # the pivot's refit of P: every frame so far but the newest LANDED_FRAMES + 1 (see _shift)
-        self._track_fit, self._track_new, self._tracked = ContactFit(), deque(), 0
-        for frame in self._press:
-            self._track(frame)
+        self._start_track()
         r.corrections += 1
         return self._pivot(q, +1, self.config.max_pivot)
 
@@ -277,6 +291,12 @@ class VerifyAndCorrect(PhaseBehaviour):
         # contact may slide freely: only the component about n counts
         return self._sense * float(tau_P @ self._n) / -dF[2]
 
+    def _start_track(self) -> None:
+        """The pivot's refit of P: every frame since the press but the newest LANDED_FRAMES + 1 (see _shift)."""
+        self._track_fit, self._track_new, self._tracked = ContactFit(), deque(), 0
+        for frame in self._press:
+            self._track(frame)
+
     def _track(self, frame) -> None:
         """Hold the newest LANDED_FRAMES + 1 frames back from the pivot's refit of P."""
         self._track_new.append(frame)
@@ -315,9 +335,9 @@ class VerifyAndCorrect(PhaseBehaviour):
         if landed:
             self.result().contact_tilts.append(float(turned))
             return self._done(0.0)
-        if lifted:  # back to the table, slowly, against the same free-air references
+        if lifted:  # back to the table, slowly, against the same free-air references; then turn on
             self.execute(descent_plan(self.robot.kinematics, q, RELOWER_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
-            self._stage, self._pressing = "measure", True
+            self._stage, self._pressing, self._resume = "measure", True, (self._sense, self._budget)
             return Status.RUNNING
         if state is MotionState.DONE:
             return self._next_chunk(q, dload)
