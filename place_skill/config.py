@@ -58,7 +58,7 @@ class PlaceConfig:
     flat_shift: float = 0.006  # m the contact point moves inwards when the face lands flat during a pivot
     max_pivot: float = 0.6  # rad of the longest corrective pivot
     pivot_speed: float = 0.1  # rad/s
-    max_corrections: int = 2
+    max_corrections: int = 4  # contacts the verification may locate: the first, then after each lift-off or overload
     # release
     support_fraction: float = 0.6  # of the object's weight the table must carry before opening
     drop_fraction: float = 0.5  # of the weight lost by the wrist while opening that means a fall

@@ -550,6 +550,31 @@ def test_verify_goes_on_with_the_same_turn_after_a_lift_off():
     assert result().corrections == 2 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
 
 
+def test_verify_locates_the_contact_again_when_the_table_force_creeps_up():
+    """While pivoting the object creeps 4 mm down in the hand over 0.2 s (a turn about a point
+    that is no longer the contact presses into the table, like the pybullet cuboid turned back
+    from 34 deg, 15 N): past SLAP_LOAD the robot stops, the contact is located again from the
+    force's line at the table's known height, and the same turn goes on to the face."""
+    from place_skill.behaviours.verify import SLAP_LOAD
+
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
+    root = build(robot, verify_contact=True, pivot_speed=0.3)
+    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    creep, peak = 0, 0.0
+    for _ in range(6000):
+        root.tick_once()
+        if root.status is not Status.RUNNING:
+            break
+        if verify.status is Status.RUNNING and getattr(verify, "_stage", "") == "pivoting" and verify._turned(robot.q) > 0.1 \
+                and creep < 20:
+            robot._E_G = robot._E_G - robot.kinematics.tcp_pose(robot.q)[:3, :3].T @ np.array([0.0, 0.0, 2e-4])
+            creep += 1
+        peak = max(peak, robot.table_force())
+        robot.advance(0.01)
+    assert creep == 20 and root.status is Status.SUCCESS, error()
+    assert result().contact_tilts[0] == pytest.approx(0.3, abs=0.03) and SLAP_LOAD < peak < 12.0  # 4 mm: 12 N more
+
+
 def test_verify_fails_when_no_face_lands_within_the_pivot():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=1.0)  # never lands within max_pivot either way
     root = build(robot, max_pivot=0.2, verify_contact=True)

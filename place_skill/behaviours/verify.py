@@ -15,8 +15,9 @@ that was flat already) and the face is flat (``residual_tilt`` 0). If ``max_pivo
 a landing, or the next chunk would bring the hand (``kinematics.hand_points``) within
 HAND_CLEARANCE of the table, or the arm cannot turn on that way, the face lies the other way: the
 pivot turns back and as far the other way. A pivot
-that lifts the object off the table lowers it again slowly, locates the contact anew against the
-table's height found first, and turns on the same way (at most ``max_corrections`` times); no landing either way fails with ``tilt_uncorrected``. Without F/T
+that lifts the object off the table lowers it again slowly, and one that presses it down with more
+than SLAP_LOAD stops; either locates the contact anew against the table's height found first and
+turns on the same way (``max_corrections`` contacts located in all); no landing either way fails with ``tilt_uncorrected``. Without F/T
 there is no contact point: the contact is passed on unverified (``residual_tilt`` None). With
 ``verify_contact`` off (and the estimate strategy) the phase succeeds at once.
 """
@@ -28,7 +29,7 @@ from collections import deque
 import numpy as np
 from py_trees.common import Status
 
-from motion.descent import cartesian_line, descent_plan
+from motion.descent import cartesian_line, descent_plan, retreat_plan
 from motion.errors import MotionError
 from motion.hand_geometry import lowest_point
 from motion.pivot import pivot_path, pivot_pose
@@ -72,7 +73,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._last_load: float | None = None  # the table force of the previous pivot frame (N)
         self._slap: tuple[float, float] | None = None  # (turn in rad, table force in N) at a slap, until confirmed
         self._table_z: float | None = None  # m (W z) of the table, from the first located contact
-        self._resume: tuple[int, float] | None = None  # (sense, rad left) of a pivot that lifted off
+        self._resume: tuple[int, float] | None = None  # (sense, rad left) of a pivot that lifted off or overloaded
         self._reactions: list = []
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
@@ -136,6 +137,8 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self._measure(q, wrench)
         if self._stage == "wiggle":
             return self._wiggling(q, wrench)
+        if self._stage == "unload":
+            return self._unloading(q, wrench)
         return self._pivoting(q, wrench)
 
     def _wiggling(self, q: np.ndarray, wrench: np.ndarray) -> Status:
@@ -187,14 +190,15 @@ class VerifyAndCorrect(PhaseBehaviour):
         r = self.result()
         if r.corrections >= self.config.max_corrections:
             return self.fail(FailureCode.TILT_UNCORRECTED, f"the face did not land flat in {r.corrections} correction(s)")
-        if self._resume is not None:  # lowered again after a lift-off: the same pivot goes on about the new P
+        if self._resume is not None:  # after a lift-off or an overload: the same pivot goes on about the new P
             sense, budget = self._resume
             self._resume, self._P0, self._last_load = None, P, None
             self._start_track()
             r.corrections += 1
+            rise = self._regulation(dload)
             if budget <= 1e-6:
-                return self._sense_spent(q, sense, 0.0, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg")
-            return self._pivot(q, sense, budget)
+                return self._sense_spent(q, sense, rise, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg")
+            return self._pivot(q, sense, budget, rise)
         T = gripper_pose(self.robot, q)
         # pivot about the horizontal grasp axis through P (an estimate's error is a turn about y_G:
         # the networks and line fits estimate the axis in the pad plane), G's side first
@@ -239,10 +243,15 @@ class VerifyAndCorrect(PhaseBehaviour):
         """After a chunk: regulate the table force towards MEASURE_FORCE by raising or lowering the
         pivot point (an error in P's place turns into a vertical push as the object turns: 6 mm
         across 0.3 rad press 1.8 mm into the table, ~18 N, measured), then turn on."""
-        rise = float(np.clip((-dload - MEASURE_FORCE) * PIVOT_COMPLIANCE, -MAX_RISE, MAX_RISE))
+        rise = self._regulation(dload)
         if self._budget > 1e-6:
             return self._pivot(q, self._sense, self._budget, rise)
         return self._sense_spent(q, self._sense, rise, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg")
+
+    @staticmethod
+    def _regulation(dload: float) -> float:
+        """m the next chunk raises the pivot point to bring the table force to MEASURE_FORCE."""
+        return float(np.clip((-dload - MEASURE_FORCE) * PIVOT_COMPLIANCE, -MAX_RISE, MAX_RISE))
 
     def _sense_spent(self, q: np.ndarray, sense: int, rise: float, why: str) -> Status:
         """No face landed turning this way: after G's side, turn back past the start and as far the
@@ -321,6 +330,10 @@ class VerifyAndCorrect(PhaseBehaviour):
             return Status.RUNNING
         if dload < -self.config.force_limit:
             return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while pivoting")
+        if -dload > SLAP_LOAD:  # risen over several frames: the turn is about the wrong point now
+            self.robot.stop()  # (a cuboid turned 34 deg the wrong way and back pressed 15 N, measured)
+            self._moving = False
+            return self._relocate(q)
         shift = self._shift(q, wrench)
         self._landed = self._landed + 1 if (shift is not None and shift > self.config.flat_shift and past_start) else 0
         landed = self._landed >= LANDED_FRAMES
@@ -342,6 +355,27 @@ class VerifyAndCorrect(PhaseBehaviour):
         if state is MotionState.DONE:
             return self._next_chunk(q, dload)
         return self.fail(FailureCode.MOTION_FAILED, f"pivot {state.value}: {why}")
+
+    def _relocate(self, q: np.ndarray) -> Status:
+        """Ease the press back to MEASURE_FORCE, locate the contact again (the forces' lines at the
+        table's known height) and turn on the same way."""
+        self._resume, self._reactions = (self._sense, self._budget), []
+        self.execute(retreat_plan(self.robot.kinematics, q, PRESS_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
+        self._stage = "unload"
+        self.feedback_message = "easing the press to locate the contact again"
+        return Status.RUNNING
+
+    def _unloading(self, q: np.ndarray, wrench: np.ndarray) -> Status:
+        self._reactions.append(self._reaction(q, wrench))
+        dload = self.load(wrench, q) - (self.contact.weight or 0.0)
+        state, why = self.robot.motion_state()
+        if dload < -MEASURE_FORCE and state is MotionState.RUNNING:
+            return Status.RUNNING
+        if state not in (MotionState.RUNNING, MotionState.DONE):
+            return self.fail(FailureCode.MOTION_FAILED, f"easing the press {state.value}: {why}")
+        self.robot.stop()
+        self._moving, self._stage, self._pressing = False, "measure", False
+        return self._measure(q, wrench)
 
     def _confirm_slap(self, load: float) -> Status:
         """The frame after a slap, the robot stopped: a face that landed keeps the table's load. (Not
