@@ -22,6 +22,7 @@ Sections (every error names the file and the field):
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -31,12 +32,14 @@ from estimators.model_io import MODEL_SUFFIX
 from estimators.sensor_profile import SensorProfile, load_sensor_profile
 from estimators.yaml_input import YamlInputError, load_yaml_mapping, short
 from motion.description import assemble_urdf, robots_dir
+from motion.hand_geometry import HandShapeError
 from motion.kinematics import RobotModel
 from place_skill.profile_fields import RobotProfileError
 from place_skill.profile_fields import Section as _Section
 
 DEFAULT_ROBOT = "tiago"
 _SECTIONS = {"name", "summary", "description", "sensor", "models", "planning", "gripper", "scenario", "ros"}
+_log = logging.getLogger(__name__)
 LEARNED = ("tactile", "tactile_ft", "ft")  # the estimators whose model a profile may choose
 
 
@@ -136,9 +139,14 @@ class RobotProfile:
         """The planning model, built once per process and profile (parsing costs ~0.2 s)."""
         key = f"{self.source}:{self.name}"
         if key not in _MODELS:
-            _MODELS[key] = RobotModel(self.urdf(), self.joints, self.tcp_frame, self.wrist_frame, self.acceleration,
-                                      self.velocity, self.velocity_scale, self.lift_joint,
-                                      (self.gripper.palm_link, *self.gripper.pad_links))
+            args = (self.urdf(), self.joints, self.tcp_frame, self.wrist_frame, self.acceleration,
+                    self.velocity, self.velocity_scale, self.lift_joint)
+            try:
+                _MODELS[key] = RobotModel(*args, (self.gripper.palm_link, *self.gripper.pad_links))
+            except HandShapeError as exc:  # e.g. mesh collisions: verify's pivot then cannot keep the hand up
+                _log.warning("%s: the hand's shape is unknown (%s): a corrective pivot will not keep the "
+                             "palm and fingers off the table", self.name, exc)
+                _MODELS[key] = RobotModel(*args)
         return _MODELS[key]
 
 

@@ -319,7 +319,7 @@ def test_a_pivot_starting_at_the_planners_joint_margins_can_still_turn(model):
 def test_the_hand_is_the_grippers_collision_boxes_in_G(model, tmp_path):
     """Palm (30 mm thick, its face 120 mm behind G) and the 80 x 80 mm fingers around G; a turn of
     G about a point below it lowers the side that goes down (pivot_pose, lowest_point)."""
-    from motion.hand_geometry import collision_box_corners, lowest_point
+    from motion.hand_geometry import HandShapeError, collision_box_corners, lowest_point
     from motion.pivot import pivot_pose
 
     pts = model.hand_points
@@ -334,10 +334,13 @@ def test_the_hand_is_the_grippers_collision_boxes_in_G(model, tmp_path):
     assert lowest_point(turned, pts) < 0.96  # a fingertip corner swings down and out
     urdf = tmp_path / "r.urdf"
     urdf.write_text('<robot name="r"><link name="a"><collision><geometry><cylinder radius="0.1" length="0.2"/>'
-                    '</geometry></collision></link><link name="b"/></robot>')
-    with pytest.raises(ValueError, match="other than a box"):
-        collision_box_corners(urdf, ["a"])
-    with pytest.raises(ValueError, match="no collision geometry"):
+                    '</geometry></collision></link><link name="b"/><link name="m"><collision><geometry>'
+                    '<mesh filename="hand.stl"/></geometry></collision></link></robot>')
+    cyl = collision_box_corners(urdf, ["a"])["a"]
+    assert np.allclose(cyl.min(0), [-0.1, -0.1, -0.1]) and np.allclose(cyl.max(0), [0.1, 0.1, 0.1])
+    with pytest.raises(HandShapeError, match="other than a box"):
+        collision_box_corners(urdf, ["m"])
+    with pytest.raises(HandShapeError, match="no collision geometry"):
         collision_box_corners(urdf, ["b"])
     with pytest.raises(ValueError, match="not found"):
         collision_box_corners(urdf, ["c"])

@@ -135,3 +135,13 @@ def test_no_tiago_or_taxel_constant_outside_the_profiles():
                 if TIAGO_NAMES.search(code) or TAXEL_LITERALS.search(code):
                     hits.append(f"{f.relative_to(ROOT)}:{n}: {line.strip()}")
     assert not hits, "robot or sensor constants outside the profiles:\n" + "\n".join(hits)
+
+
+def test_a_hand_of_meshes_loads_without_hand_points_and_says_so(tmp_path, caplog):
+    """The verify pivot keeps the hand's collision boxes off the table; a profile whose hand has
+    mesh collisions still loads (planning needs no hand shape), with a warning and no points."""
+    assert load_robot_profile("tiago").kinematics().hand_points.shape == (24, 3)
+    p = load_robot_profile(_variant(tmp_path, lambda d: d["gripper"].update(palm_link="arm_7_link")))
+    with caplog.at_level("WARNING"):
+        model = p.kinematics()
+    assert model.hand_points.shape == (0, 3) and "the hand's shape is unknown" in caplog.text
