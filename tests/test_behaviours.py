@@ -528,51 +528,61 @@ def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch):
     assert error().code.value == "ik_failed" and error().phase == "verify" and robot.opened_at is None
 
 
-def test_verify_goes_on_with_the_same_turn_after_a_lift_off():
-    """After 0.1 rad of a 0.3 rad tilt's pivot the object slips 1 cm up in the hand: it leaves the
-    table. The pivot lowers it again, locates the contact against the table's known height, and
-    turns on the same way: the measured tilt is the whole turn since the first contact (a restart
-    from the new contact measured 0.2 rad, the turn left)."""
-    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
-    root = build(robot, verify_contact=True, pivot_speed=0.3)
+def _pivot_disturbed(robot: FakeRobot, disturb, **config) -> Status:
+    """Run the tree with verification; ``disturb(robot, turned)`` runs every tick the pivot turns."""
+    root = build(robot, verify_contact=True, **config)
     verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
-    slipped = False
     for _ in range(6000):
         root.tick_once()
         if root.status is not Status.RUNNING:
             break
-        if not slipped and verify.status is Status.RUNNING and getattr(verify, "_stage", "") == "pivoting" \
-                and verify._turned(robot.q) > 0.1:
-            robot._E_G = robot._E_G + robot.kinematics.tcp_pose(robot.q)[:3, :3].T @ np.array([0.0, 0.0, 0.01])
-            slipped = True
+        if verify.status is Status.RUNNING and getattr(verify, "_stage", "") == "pivoting":
+            disturb(robot, verify._turned(robot.q))
         robot.advance(0.01)
-    assert slipped and root.status is Status.SUCCESS, error()
-    assert result().corrections == 2 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
+    return root.status
+
+
+def _slide_in_hand(robot: FakeRobot, up: float) -> None:
+    """The object moves ``up`` m along +z_W in the hand (its edge rigid in G)."""
+    robot._E_G = robot._E_G + robot.kinematics.tcp_pose(robot.q)[:3, :3].T @ np.array([0.0, 0.0, up])
+
+
+def test_verify_goes_on_with_the_same_turn_after_a_lift_off():
+    """After 0.1 rad of a 0.3 rad tilt's pivot the object slips 1 cm up in the hand: it leaves the
+    table. The pivot lowers it again, locates the contact against the table's known height, and
+    turns on the same way: the measured tilt is the whole turn since the first contact (a restart
+    from the new contact measured 0.002 rad: a false flat)."""
+    slipped = []
+
+    def slip(robot, turned):
+        if not slipped and turned > 0.1:
+            _slide_in_hand(robot, 0.01)
+            slipped.append(turned)
+
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
+    assert _pivot_disturbed(robot, slip, pivot_speed=0.3) is Status.SUCCESS, error()
+    assert slipped and result().corrections == 2 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
 
 
 def test_verify_locates_the_contact_again_when_the_table_force_creeps_up():
     """While pivoting the object creeps 4 mm down in the hand over 0.2 s (a turn about a point
     that is no longer the contact presses into the table, like the pybullet cuboid turned back
-    from 34 deg, 15 N): past SLAP_LOAD the robot stops, the contact is located again from the
-    force's line at the table's known height, and the same turn goes on to the face."""
+    from 34 deg, 15 N): past SLAP_LOAD the robot stops, eases the press, locates the contact
+    again at the table's known height, and the same turn goes on to the face."""
     from place_skill.behaviours.verify import SLAP_LOAD
 
+    creep, peak = [], []
+
+    def creep_down(robot, turned):
+        peak.append(robot.table_force())
+        if turned > 0.1 and len(creep) < 20:
+            _slide_in_hand(robot, -2e-4)
+            creep.append(turned)
+
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
-    root = build(robot, verify_contact=True, pivot_speed=0.3)
-    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
-    creep, peak = 0, 0.0
-    for _ in range(6000):
-        root.tick_once()
-        if root.status is not Status.RUNNING:
-            break
-        if verify.status is Status.RUNNING and getattr(verify, "_stage", "") == "pivoting" and verify._turned(robot.q) > 0.1 \
-                and creep < 20:
-            robot._E_G = robot._E_G - robot.kinematics.tcp_pose(robot.q)[:3, :3].T @ np.array([0.0, 0.0, 2e-4])
-            creep += 1
-        peak = max(peak, robot.table_force())
-        robot.advance(0.01)
-    assert creep == 20 and root.status is Status.SUCCESS, error()
-    assert result().contact_tilts[0] == pytest.approx(0.3, abs=0.03) and SLAP_LOAD < peak < 12.0  # 4 mm: 12 N more
+    assert _pivot_disturbed(robot, creep_down, pivot_speed=0.3) is Status.SUCCESS, error()
+    assert len(creep) == 20 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
+    assert SLAP_LOAD < max(peak) < 12.0  # 4 mm: 12 N more without the relocation
 
 
 def test_verify_fails_when_no_face_lands_within_the_pivot():
