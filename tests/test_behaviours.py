@@ -565,24 +565,22 @@ def test_verify_goes_on_with_the_same_turn_after_a_lift_off():
 
 
 def test_verify_locates_the_contact_again_when_the_table_force_creeps_up():
-    """While pivoting the object creeps 4 mm down in the hand over 0.2 s (a turn about a point
+    """While pivoting the object creeps 5 mm down in the hand over 0.25 s (a turn about a point
     that is no longer the contact presses into the table, like the pybullet cuboid turned back
-    from 34 deg, 15 N): past SLAP_LOAD the robot stops, eases the press, locates the contact
+    from 34 deg, 15 N): past RELOCATE_LOAD the robot stops, eases the press, locates the contact
     again at the table's known height, and the same turn goes on to the face."""
-    from place_skill.behaviours.verify import SLAP_LOAD
-
     creep, peak = [], []
 
     def creep_down(robot, turned):
         peak.append(robot.table_force())
-        if turned > 0.1 and len(creep) < 20:
+        if turned > 0.1 and len(creep) < 25:
             _slide_in_hand(robot, -2e-4)
             creep.append(turned)
 
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
     assert _pivot_disturbed(robot, creep_down, pivot_speed=0.3) is Status.SUCCESS, error()
-    assert len(creep) == 20 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
-    assert SLAP_LOAD < max(peak) < 12.0  # 4 mm: 12 N more without the relocation
+    assert len(creep) == 25 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
+    assert result().corrections >= 2 and max(peak) < 14.0  # 5 mm: 15 N more without the relocation
 
 
 def test_verify_fails_when_no_face_lands_within_the_pivot():

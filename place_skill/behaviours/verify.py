@@ -16,7 +16,7 @@ a landing, or the next chunk would bring the hand (``kinematics.hand_points``) w
 HAND_CLEARANCE of the table, or the arm cannot turn on that way, the face lies the other way: the
 pivot turns back and as far the other way. A pivot
 that lifts the object off the table lowers it again slowly, and one that presses it down with more
-than SLAP_LOAD stops; either locates the contact anew against the table's height found first and
+than RELOCATE_LOAD stops; either locates the contact anew against the table's height found first and
 turns on the same way (``max_corrections`` contacts located in all); no landing either way fails with ``tilt_uncorrected``. Without F/T
 there is no contact point: the contact is passed on unverified (``residual_tilt`` None). With
 ``verify_contact`` off (and the estimate strategy) the phase succeeds at once.
@@ -48,6 +48,9 @@ SLAP_LOAD = 2.0 * MEASURE_FORCE  # N of table force, risen by more than SLAP_RIS
 SLAP_RISE = 3.0  # from below SLAP_LOAD: a rigid face slapped flat (a slowly rising force is not one)
 SLAP_HOLD = (MEASURE_FORCE + SLAP_LOAD) / 2  # N the table still carries the frame after, the robot stopped:
 # a face keeps its load, a one-frame glitch of the wrench falls back to the regulated ~4.5 N
+RELOCATE_LOAD = 11.0  # N of table force, risen over several frames while pivoting: locate the contact
+# again (an edge rolling under regulation swings up to ~8 N: relocating from SLAP_LOAD on used up a
+# cuboid's corrections, measured; the force limit's 15 N fails the run)
 PIVOT_DEPTH = 0.08  # m below G: the contact point's height prior until the table's height is known
 TABLE_PRIOR_WEIGHT = 5.0  # of the known table height in a later contact fit (the forces' rows weigh ~4 per frame)
 RELOWER_TRAVEL = 0.02  # m the object is lowered again when a pivot lifted it off
@@ -330,7 +333,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             return Status.RUNNING
         if dload < -self.config.force_limit:
             return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while pivoting")
-        if -dload > SLAP_LOAD:  # risen over several frames: the turn is about the wrong point now
+        if -dload > RELOCATE_LOAD:  # risen over several frames: the turn is about the wrong point now
             self.robot.stop()  # (a cuboid turned 34 deg the wrong way and back pressed 15 N, measured)
             self._moving = False
             return self._relocate(q)
