@@ -77,6 +77,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._slap: tuple[float, float] | None = None  # (turn in rad, table force in N) at a slap, until confirmed
         self._table_z: float | None = None  # m (W z) of the table, from the first located contact
         self._resume: tuple[int, float] | None = None  # (sense, rad left) of a pivot that lifted off or overloaded
+        self._eased = False  # the press was eased once since the last chunk
         self._reactions: list = []
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
@@ -147,6 +148,11 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _wiggling(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         self._reactions.append(self._reaction(q, wrench))
         state, why = self.robot.motion_state()
+        if -(self.load(wrench, q) - (self.contact.weight or 0.0)) > RELOCATE_LOAD:
+            # sliding a face that lies flat can press it down (a cylinder: 6 -> 25 N, measured):
+            # end the slide, locate from the frames so far; the pivot eases a press past this
+            self.robot.stop()
+            state, self._wiggle[1] = MotionState.DONE, None
         if state is MotionState.RUNNING:
             self.feedback_message = "sliding the contact to locate it"
             return Status.RUNNING
@@ -175,6 +181,8 @@ class VerifyAndCorrect(PhaseBehaviour):
             return Status.RUNNING
         self.robot.stop()
         self._moving, self._pressing = False, False
+        if -dload > RELOCATE_LOAD and not self._eased:  # pressed harder than a pivot may start with
+            return self._ease(q)  # (the end of a slide over a flat face: 6 -> 25 N in one frame, measured)
         if not self._wiggled:  # turn the friction round: a short slide each way pins the contact's height
             self._wiggled = True
             T = gripper_pose(self.robot, q)
@@ -195,7 +203,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self.fail(FailureCode.TILT_UNCORRECTED, f"the face did not land flat in {r.corrections} correction(s)")
         if self._resume is not None:  # after a lift-off or an overload: the same pivot goes on about the new P
             sense, budget = self._resume
-            self._resume, self._P0, self._last_load = None, P, None
+            self._resume, self._P0, self._last_load = None, P, -dload
             self._start_track()
             r.corrections += 1
             rise = self._regulation(dload)
@@ -217,11 +225,13 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._hand_floor = min(P[2] + HAND_CLEARANCE, lowest_point(T, pts)) if len(pts) else -np.inf
         self._start_track()
         r.corrections += 1
+        self._last_load = -dload  # a face flat already slaps back on the first chunk (6 -> 25 N, measured)
         return self._pivot(q, +1, self.config.max_pivot)
 
     def _pivot(self, q: np.ndarray, sense: int, budget: float, rise: float = 0.0) -> Status:
         """Start one chunk of the pivot (PIVOT_CHUNK rad, raised by ``rise`` m); ``budget`` rad are
         left in this sense after it."""
+        self._eased = False
         chunk = min(PIVOT_CHUNK, budget)
         if not self._hand_clears(q, sense, chunk, rise):
             return self._sense_spent(q, sense, rise, "the hand would come within "
@@ -363,9 +373,14 @@ class VerifyAndCorrect(PhaseBehaviour):
         """Ease the press back to MEASURE_FORCE, locate the contact again (the forces' lines at the
         table's known height) and turn on the same way."""
         self._resume, self._reactions = (self._sense, self._budget), []
+        return self._ease(q)
+
+    def _ease(self, q: np.ndarray) -> Status:
+        """Raise G slowly until the table force is back at MEASURE_FORCE, then measure."""
+        self._eased = True
         self.execute(retreat_plan(self.robot.kinematics, q, PRESS_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
         self._stage = "unload"
-        self.feedback_message = "easing the press to locate the contact again"
+        self.feedback_message = "easing the press to locate the contact"
         return Status.RUNNING
 
     def _unloading(self, q: np.ndarray, wrench: np.ndarray) -> Status:
