@@ -165,3 +165,24 @@ def test_panda_places_with_a_cartesian_descent(lib):
                              seed=5, robot="panda")
         h.world.close()
         assert res.success and not res.unsafe, (name, res.failure_code, res.failure_message)
+
+
+def test_verify_corrects_an_estimate_turned_by_0_3_rad(lib, arm_poses, tiago):
+    """Evaluation trial cylinder 2 with its estimate turned by -0.3 rad about y_G: the open loop
+    cannot place it; verify first turns G's side down, the wrong way here, stops before the palm
+    reaches the table (it touched at 16.6 deg and was read as the landing before 2026-12-20,
+    afternoon), turns the other way and measures the tilt the estimate was off by."""
+    from sim_harness.evaluation.protocol import trial_fingers, trial_plan
+
+    plan = trial_plan(lib["cylinder"], 2, 0, tiago.gripper.palm_clearance, trial_fingers(tiago))
+    out = {}
+    for verify in (False, True):
+        py_trees.blackboard.Blackboard.clear()
+        res, h = run_episode(None, lib["cylinder"], arm_poses[plan["arm_pose"]], plan["in_hand"], estimator="tactile",
+                             seed=plan["episode_seed"], perturb_estimate=-0.3, verify_contact=verify)
+        h.world.close()
+        out[verify] = res
+    assert not out[False].success and not out[True].unsafe
+    r = out[True]
+    assert r.success, (r.failure_code, r.failure_message)
+    assert r.contact_tilts and abs(r.contact_tilts[0] - r.angular_error) < 0.05 and r.verdict["tilt"] < 0.05
