@@ -160,11 +160,23 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self.fail(FailureCode.MOTION_FAILED, f"contact slide {state.value}: {why}")
         if self._wiggle[1] is not None:
             back, self._wiggle[1] = self._wiggle[1], None
-            self.execute(cartesian_line(self.robot.kinematics, q, back, 2 * WIGGLE, WIGGLE_SPEED))
-            return Status.RUNNING
+            if (line := self._slide(q, back, (2 * WIGGLE, WIGGLE))) is not None:
+                self.execute(line)
+                return Status.RUNNING
         self._moving = False
         self._stage = "measure"
         return self._measure(q, wrench)
+
+    def _slide(self, q: np.ndarray, direction: np.ndarray, lengths: tuple[float, ...]):
+        """The first of the contact slides along ``direction`` by one of ``lengths`` (m) the arm can
+        make, or None (a slide is only there to turn the friction round: an arm pose where its IK
+        does not converge fails nothing; without a slide, cuboid trial 7 failed ik_failed, measured)."""
+        for length in lengths:
+            try:
+                return cartesian_line(self.robot.kinematics, q, direction, length, WIGGLE_SPEED)
+            except MotionError:
+                continue
+        return None
 
     def _measure(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         """Press gently to MEASURE_FORCE while collecting the reaction, locate P, start a pivot."""
@@ -188,10 +200,12 @@ class VerifyAndCorrect(PhaseBehaviour):
             T = gripper_pose(self.robot, q)
             x_h = np.cross(T[:3, 1], [0.0, 0.0, 1.0])
             x_h = x_h / max(np.linalg.norm(x_h), 1e-9)
-            self._stage = "wiggle"
-            self._wiggle = [cartesian_line(self.robot.kinematics, q, x_h, WIGGLE, WIGGLE_SPEED), -x_h]
-            self.execute(self._wiggle[0])
-            return Status.RUNNING
+            for d in (x_h, -x_h):
+                if (line := self._slide(q, d, (WIGGLE,))) is not None:
+                    self._stage, self._wiggle = "wiggle", [line, -d]
+                    self.execute(line)
+                    return Status.RUNNING
+            # neither way can the arm slide here: the height rests on the prior alone
         P = self._locate(self._reactions, q)
         self._press, self._reactions = self._reactions, []
         if P is None:
