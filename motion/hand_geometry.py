@@ -6,10 +6,10 @@ the wrist then reads the hand's contact as the face landing (measured: a palm co
 16-22 deg of turn, docs/safety.md). :func:`lowest_point` tells how low the hand reaches at a pose.
 
 Boxes, cylinders and spheres are read (a cylinder or sphere as its bounding box; the Myrmex
-gripper is made of boxes); a mesh raises ValueError, so a gripper whose shape is not known is
-never silently assumed to clear the table. The fingers are taken at the URDF's neutral (closed) position: they open
-along y_G, the axis the pivot turns about, which changes how low they reach by at most the
-opening times the grasp axis' slope.
+gripper is made of boxes); a mesh raises HandShapeError, so a gripper whose shape is not known
+is never silently assumed to clear the table. The fingers are taken at the URDF's neutral
+(closed) position: they open along y_G, the axis the pivot turns about, which changes how low
+they reach by at most the opening times the grasp axis' slope.
 """
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ class HandShapeError(ValueError):
 
 def collision_box_corners(urdf: str | Path, links: Sequence[str]) -> dict[str, np.ndarray]:
     """The 8 corners (m) of every collision box of each link, in that link's frame: {link: (8k, 3)}.
-    Raises ValueError for a missing link, a link without collision geometry or a mesh."""
+    Raises ValueError for a missing link, HandShapeError for a link without collision geometry or
+    with a mesh."""
     root = ET.parse(str(urdf)).getroot()
     by_name = {e.get("name"): e for e in root.findall("link")}
     out = {}

@@ -41,7 +41,7 @@ class ContactFit:
             return
         A = -_skew(dF)
         self._AtA += A.T @ A
-        self._Atb += A.T @ (dtau - _skew(dF) @ o)
+        self._Atb += A.T @ (dtau + A @ o)
         self.frames += 1
 
     def solve(self, prior_value: float, prior_direction: np.ndarray = np.array([0.0, 0.0, 1.0]),

@@ -78,6 +78,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._table_z: float | None = None  # m (W z) of the table, from the first located contact
         self._resume: tuple[int, float] | None = None  # (sense, rad left) of a pivot that lifted off or overloaded
         self._eased = False  # the press was eased once since the last chunk
+        self._slide_back: np.ndarray | None = None  # the contact slide's way back, until it starts
         self._reactions: list = []
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
@@ -103,6 +104,14 @@ class VerifyAndCorrect(PhaseBehaviour):
         m = self.robot.kinematics
         T = m.tcp_pose(q)
         return reaction(wrench, self.contact.free_wrench, T[:3, :3].T @ (m.wrist_pose(q)[:3, 3] - T[:3, 3]))
+
+    def _dload(self, q: np.ndarray, wrench: np.ndarray) -> float:
+        """N the wrist's load changed since free air: minus the table force."""
+        return self.load(wrench, q) - (self.contact.weight or 0.0)
+
+    def _press_speed(self) -> float:
+        """m/s of every slow vertical move at the contact (press, re-lower, easing)."""
+        return min(PRESS_SPEED, float(self.param("descent_speed")))
 
     def _locate(self, frames, q: np.ndarray) -> np.ndarray | None:
         """The contact point in W from reaction frames in G. Its height prior: PIVOT_DEPTH below G
@@ -148,18 +157,18 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _wiggling(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         self._reactions.append(self._reaction(q, wrench))
         state, why = self.robot.motion_state()
-        if -(self.load(wrench, q) - (self.contact.weight or 0.0)) > RELOCATE_LOAD:
+        if -self._dload(q, wrench) > RELOCATE_LOAD:
             # sliding a face that lies flat can press it down (a cylinder: 6 -> 25 N, measured):
             # end the slide, locate from the frames so far; the pivot eases a press past this
             self.robot.stop()
-            state, self._wiggle[1] = MotionState.DONE, None
+            state, self._slide_back = MotionState.DONE, None
         if state is MotionState.RUNNING:
             self.feedback_message = "sliding the contact to locate it"
             return Status.RUNNING
         if state is not MotionState.DONE:
             return self.fail(FailureCode.MOTION_FAILED, f"contact slide {state.value}: {why}")
-        if self._wiggle[1] is not None:
-            back, self._wiggle[1] = self._wiggle[1], None
+        if self._slide_back is not None:
+            back, self._slide_back = self._slide_back, None
             if (line := self._slide(q, back, (2 * WIGGLE, WIGGLE))) is not None:
                 self.execute(line)
                 return Status.RUNNING
@@ -181,13 +190,13 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _measure(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         """Press gently to MEASURE_FORCE while collecting the reaction, locate P, start a pivot."""
         self._reactions.append(self._reaction(q, wrench))
-        dload = self.load(wrench, q) - (self.contact.weight or 0.0)
+        dload = self._dload(q, wrench)
         state, _ = self.robot.motion_state()
         if self._pressing and state is MotionState.DONE and dload > -MEASURE_FORCE / 4:
             return self.fail(FailureCode.NO_TABLE_CONTACT, "lost the table while measuring the contact")
         if dload > -MEASURE_FORCE and (not self._pressing or state is MotionState.RUNNING):
             if not self._pressing:
-                self.execute(descent_plan(self.robot.kinematics, q, PRESS_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
+                self.execute(descent_plan(self.robot.kinematics, q, PRESS_TRAVEL, self._press_speed()))
                 self._pressing = True
             self.feedback_message = "pressing to measure the contact"
             return Status.RUNNING
@@ -202,7 +211,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             x_h = x_h / max(np.linalg.norm(x_h), 1e-9)
             for d in (x_h, -x_h):
                 if (line := self._slide(q, d, (WIGGLE,))) is not None:
-                    self._stage, self._wiggle = "wiggle", [line, -d]
+                    self._stage, self._slide_back = "wiggle", -d
                     self.execute(line)
                     return Status.RUNNING
             # neither way can the arm slide here: the height rests on the prior alone
@@ -222,7 +231,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             r.corrections += 1
             rise = self._regulation(dload)
             if budget <= 1e-6:
-                return self._sense_spent(q, sense, rise, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg")
+                return self._sense_spent(q, sense, rise)
             return self._pivot(q, sense, budget, rise)
         T = gripper_pose(self.robot, q)
         # pivot about the horizontal grasp axis through P (an estimate's error is a turn about y_G:
@@ -273,18 +282,19 @@ class VerifyAndCorrect(PhaseBehaviour):
         rise = self._regulation(dload)
         if self._budget > 1e-6:
             return self._pivot(q, self._sense, self._budget, rise)
-        return self._sense_spent(q, self._sense, rise, f"pivoted {np.degrees(self.config.max_pivot):.0f} deg")
+        return self._sense_spent(q, self._sense, rise)
 
     @staticmethod
     def _regulation(dload: float) -> float:
         """m the next chunk raises the pivot point to bring the table force to MEASURE_FORCE."""
         return float(np.clip((-dload - MEASURE_FORCE) * PIVOT_COMPLIANCE, -MAX_RISE, MAX_RISE))
 
-    def _sense_spent(self, q: np.ndarray, sense: int, rise: float, why: str) -> Status:
-        """No face landed turning this way: after G's side, turn back past the start and as far the
-        other way; after both, fail."""
+    def _sense_spent(self, q: np.ndarray, sense: int, rise: float, why: str | None = None) -> Status:
+        """No face landed turning this way (``why``; default: its budget is spent): after G's side,
+        turn back past the start and as far the other way; after both, fail."""
         if sense > 0:
             return self._pivot(q, -1, self._turned(q) + self.config.max_pivot, rise)
+        why = why or f"pivoted {np.degrees(self.config.max_pivot):.0f} deg"
         return self.fail(FailureCode.TILT_UNCORRECTED, f"no face landed turning either way ({why})")
 
     def _hand_clears(self, q: np.ndarray, sense: int, chunk: float, rise: float) -> bool:
@@ -341,7 +351,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             self._track_fit.add(self._track_new.popleft())
 
     def _pivoting(self, q: np.ndarray, wrench: np.ndarray) -> Status:
-        dload = self.load(wrench, q) - (self.contact.weight or 0.0)
+        dload = self._dload(q, wrench)
         if self._slap is not None:
             return self._confirm_slap(-dload)
         turned = self._turned(q)
@@ -376,7 +386,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             self.result().contact_tilts.append(float(turned))
             return self._done(0.0)
         if lifted:  # back to the table, slowly, against the same free-air references; then turn on
-            self.execute(descent_plan(self.robot.kinematics, q, RELOWER_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
+            self.execute(descent_plan(self.robot.kinematics, q, RELOWER_TRAVEL, self._press_speed()))
             self._stage, self._pressing, self._resume = "measure", True, (self._sense, self._budget)
             return Status.RUNNING
         if state is MotionState.DONE:
@@ -392,14 +402,14 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _ease(self, q: np.ndarray) -> Status:
         """Raise G slowly until the table force is back at MEASURE_FORCE, then measure."""
         self._eased = True
-        self.execute(retreat_plan(self.robot.kinematics, q, PRESS_TRAVEL, min(PRESS_SPEED, float(self.param("descent_speed")))))
+        self.execute(retreat_plan(self.robot.kinematics, q, PRESS_TRAVEL, self._press_speed()))
         self._stage = "unload"
         self.feedback_message = "easing the press to locate the contact"
         return Status.RUNNING
 
     def _unloading(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         self._reactions.append(self._reaction(q, wrench))
-        dload = self.load(wrench, q) - (self.contact.weight or 0.0)
+        dload = self._dload(q, wrench)
         state, why = self.robot.motion_state()
         if dload < -MEASURE_FORCE and state is MotionState.RUNNING:
             return Status.RUNNING
