@@ -11,6 +11,7 @@ from py_trees.common import Status
 from motion.errors import IKNotConvergedError
 from place_skill.executor import InlineExecutor
 from place_skill.ports import PORTS, PlaceResult, read, read_result
+from place_skill.robot import MotionState
 from trees import create_place_by_touch
 
 NS = "/place_by_touch"
@@ -562,6 +563,20 @@ def test_verify_goes_on_with_the_same_turn_after_a_lift_off():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
     assert _pivot_disturbed(robot, slip, pivot_speed=0.3) is Status.SUCCESS, error()
     assert slipped and result().corrections == 2 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
+
+
+def test_verify_fails_held_when_the_contacts_it_may_locate_run_out():
+    """With ``max_corrections`` 1 the first contact is the only one: a lift-off mid-pivot ends
+    ``tilt_uncorrected`` with the robot stopped and the gripper closed."""
+    def slip(robot, turned):
+        if turned > 0.1 and not getattr(robot, "slipped", False):
+            _slide_in_hand(robot, 0.01)
+            robot.slipped = True
+
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
+    assert _pivot_disturbed(robot, slip, pivot_speed=0.3, max_corrections=1) is Status.FAILURE
+    assert error().code.value == "tilt_uncorrected" and "1 correction" in error().message
+    assert robot.opened_at is None and robot.stops >= 1 and robot.state is not MotionState.RUNNING
 
 
 def test_verify_locates_the_contact_again_when_the_table_force_creeps_up():
