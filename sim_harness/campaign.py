@@ -16,7 +16,7 @@ import csv
 import json
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +24,7 @@ import numpy as np
 FAULTS = ("noise_burst", "spike_both", "spike_one", "nan_frames", "frozen_frames", "tactile_dropout", "wrench_dropout",
           "wrench_spike", "wrench_frozen", "slip", "grip_loss", "stuck_joint", "ik_failure", "estimator_exception", "preempt")
 PHASES = ("estimate", "align", "lower", "release")  # the default tree's phases (VerifyAndCorrect is opt-in)
+VERIFY_SHARE = 0.2  # with verify_contact on: the share of faults moved into VerifyAndCorrect (one phase in five)
 OBJECTS = ("cylinder", "cuboid", "pringles", "glue_bottle", "tabasco", "mallow_pop")
 FIELDS = ["episode", "object", "fault", "phase", "start", "duration", "injected", "tree_status", "success", "angular_error",
           "estimate_status", "confidence", "error_probability", "failure_code", "failure_message", "unsafe", "max_table_force", "sim_time", "wall_time", "error"]
@@ -34,6 +35,7 @@ class CampaignSetup:
     robot: str = "tiago"
     sensor: str | None = None
     estimator: str = "tactile"
+    config: dict = field(default_factory=dict)  # PlaceByTouch options (verify_contact, probe_on_low_confidence)
 
 
 def _fault(kind: str, phase: str, start: float, duration: float, rng: np.random.Generator):
@@ -59,13 +61,19 @@ def _fault(kind: str, phase: str, start: float, duration: float, rng: np.random.
     }[kind]()
 
 
-def plan_episode(index: int, seed: int) -> dict:
+def plan_episode(index: int, seed: int, verify: bool = False) -> dict:
+    """The episode's object, fault, phase and seeds. With ``verify`` (verify_contact on) the fault
+    moves into VerifyAndCorrect with probability ``VERIFY_SHARE``, drawn after everything else:
+    every other episode is the one the campaign without verify runs, so the two pair up."""
     rng = np.random.default_rng([seed, index])
     kind = FAULTS[int(rng.integers(len(FAULTS)))]
     phase = PHASES[int(rng.integers(len(PHASES)))]
-    return {"object": OBJECTS[int(rng.integers(len(OBJECTS)))], "fault": kind, "phase": phase,
+    plan = {"object": OBJECTS[int(rng.integers(len(OBJECTS)))], "fault": kind, "phase": phase,
             "start": float(rng.uniform(0.0, 0.6)), "duration": float(rng.choice([0.03, 0.1, 0.3, 2.0])),
             "rng_seed": int(rng.integers(1 << 30))}
+    if verify and rng.uniform() < VERIFY_SHARE:
+        plan["phase"] = "verify"
+    return plan
 
 
 def run_campaign_episode(task: tuple) -> dict:
@@ -76,7 +84,7 @@ def run_campaign_episode(task: tuple) -> dict:
     from sim_harness.scenario import evaluation_arm_poses, sample_in_hand
 
     index, seed, setup = task
-    plan = plan_episode(index, seed)
+    plan = plan_episode(index, seed, bool(setup.config.get("verify_contact")))
     row = dict.fromkeys(FIELDS)
     row.update(episode=index, object=plan["object"], fault=plan["fault"], phase=plan["phase"], start=round(plan["start"], 3),
                duration=plan["duration"], success=False)
@@ -89,7 +97,8 @@ def run_campaign_episode(task: tuple) -> dict:
         ih = sample_in_hand(spec, rng, None, profile.gripper.palm_clearance)
         fault = _fault(plan["fault"], plan["phase"], plan["start"], plan["duration"], rng)
         res, harness = run_episode(None, spec, poses[int(rng.integers(len(poses)))], ih, estimator=setup.estimator,
-                                   seed=plan["rng_seed"], robot=setup.robot, sensor=setup.sensor, faults=[fault])
+                                   seed=plan["rng_seed"], robot=setup.robot, sensor=setup.sensor, faults=[fault],
+                                   **setup.config)
         harness.world.close()
         unsafe = list(res.unsafe)
         if res.tree_status == "FAILURE" and not res.failure_code:

@@ -56,3 +56,16 @@ def test_a_behaviours_logged_traceback_goes_to_stderr_as_one_line_under_the_cli(
     assert "[ERROR]" not in out and "Traceback" not in out + err
     errors = [line for line in err.splitlines() if line.startswith("[ERROR]")]
     assert errors and all("RuntimeError: injected estimator exception" in line for line in errors), err
+
+
+def test_with_verify_a_fifth_of_the_faults_move_into_verify_and_the_rest_pair_up():
+    from sim_harness.campaign import VERIFY_SHARE, plan_episode
+
+    plain = [plan_episode(i, 0) for i in range(300)]
+    verify = [plan_episode(i, 0, verify=True) for i in range(300)]
+    assert all(p["phase"] != "verify" for p in plain)
+    moved = [v for v in verify if v["phase"] == "verify"]
+    assert abs(len(moved) / 300 - VERIFY_SHARE) < 0.07
+    # everything but the phase is the episode the campaign without verify runs
+    assert all({**p, "phase": None} == {**v, "phase": None} for p, v in zip(plain, verify))
+    assert sum(p != v for p, v in zip(plain, verify)) == len(moved)

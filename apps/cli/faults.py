@@ -25,6 +25,9 @@ def add_parser(sub) -> None:
     f.add_argument("--episodes", type=positive_int, default=300)
     f.add_argument("--seed", type=seed, default=0)
     f.add_argument("--estimator", default="tactile")
+    f.add_argument("--verify", action="store_true", help="verify (and correct) the tilt at contact; a fifth of the "
+                   "faults then fall in that phase")
+    f.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate")
     add_batch_args(f, Path("out/faults"))
     f.set_defaults(func=run)
 
@@ -39,8 +42,11 @@ def run(a: argparse.Namespace) -> int:
     out = out_dir(a.out)
     from sim_harness.campaign import CampaignSetup, run_campaign
 
-    command = f"place-by-touch faults --episodes {a.episodes} --seed {a.seed} --estimator {a.estimator} --robot {a.robot} --out {a.out}"
-    res = run_campaign(a.episodes, a.seed, make_backend(a), out, CampaignSetup(a.robot, sensor, a.estimator), not a.no_progress, command)
+    command = (f"place-by-touch faults --episodes {a.episodes} --seed {a.seed} --estimator {a.estimator} --robot {a.robot}"
+               + (" --verify" if a.verify else "") + (" --probe" if a.probe else "") + f" --out {a.out}")
+    config = {"verify_contact": a.verify, "probe_on_low_confidence": a.probe}
+    res = run_campaign(a.episodes, a.seed, make_backend(a), out, CampaignSetup(a.robot, sensor, a.estimator, config),
+                       not a.no_progress, command)
     emit(res, a.json, f"{res['episodes']} episodes: {res['unsafe']} unsafe, {res['crashes']} crashed, "
                       f"{res['uncoded_failures']} uncoded failures; wrote {out}/report.md, episodes.csv")
     return 0
