@@ -532,7 +532,7 @@ def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch):
 def _pivot_disturbed(robot: FakeRobot, disturb, **config) -> Status:
     """Run the tree with verification; ``disturb(robot, turned)`` runs every tick the pivot turns."""
     root = build(robot, verify_contact=True, **config)
-    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    verify = robot.verify_node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
     for _ in range(6000):
         root.tick_once()
         if root.status is not Status.RUNNING:
@@ -563,6 +563,64 @@ def test_verify_goes_on_with_the_same_turn_after_a_lift_off():
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
     assert _pivot_disturbed(robot, slip, pivot_speed=0.3) is Status.SUCCESS, error()
     assert slipped and result().corrections == 2 and result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
+
+
+@pytest.mark.parametrize("side", [1, -1])
+def test_verify_does_not_take_a_contact_located_2_cm_off_for_a_flat_face(side):
+    """Right after the contact was located the edge moves 2 cm across the pivot axis in the hand
+    (pybullet: a pringles can slipped in the hand while its contact was located; the first pivot
+    frame read the reaction 21 mm beyond P, taken at once for a flat face at 19.8 deg of tilt:
+    released, it fell). A centre that sits off P before any turn is not a landing: the run either
+    finds the face (the whole 0.3 rad turned) or fails held, never a flat face after ~0 rad."""
+    moved = []
+
+    def slip(robot, turned):
+        if not moved:
+            v = np.cross(robot.verify_node._n, [0.0, 0.0, 1.0])
+            R = robot.kinematics.tcp_pose(robot.q)[:3, :3]
+            robot._E_G = robot._E_G + R.T @ (side * 0.02 * v)
+            moved.append(turned)
+
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
+    status = _pivot_disturbed(robot, slip, pivot_speed=0.3)
+    assert moved and moved[0] < 1e-3
+    if status is Status.SUCCESS:
+        assert result().contact_tilts[-1] == pytest.approx(0.3, abs=0.05)
+    else:
+        assert error().code.value == "tilt_uncorrected" and robot.opened_at is None
+
+
+def test_verify_does_not_take_a_torque_glitch_at_a_weak_load_for_a_landing():
+    """After 0.05 rad of a 0.3 rad tilt's pivot the table force sags to ~0.7 N (the object nearly
+    lifts off) and the wrist's torque about the grasp axis jumps by 20 mN m for three frames: read
+    as a centre ~3 cm off (pybullet: 9.5 mm at 0.69 N from a tabasco's noise, taken for a flat
+    face at 20 deg of tilt: a false success). Such a weak load does not make a landing."""
+    from fakes import TABLE_STIFFNESS
+
+    glitch = []
+
+    def sag(robot, turned):
+        if turned > 0.05 and not glitch:
+            robot.contact_height -= (robot.table_force() - 0.7) / TABLE_STIFFNESS
+            glitch.append(3)
+            real = robot.wrench
+
+            def wrench():
+                w = real()
+                if w is not None and glitch[0] > 0:
+                    glitch[0] -= 1
+                    w[4] += 0.02
+                return w
+
+            robot.wrench = wrench
+
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3)
+    status = _pivot_disturbed(robot, sag, pivot_speed=0.3)
+    assert glitch and glitch[0] == 0
+    if status is Status.SUCCESS:
+        assert result().contact_tilts[-1] == pytest.approx(0.3, abs=0.05)
+    else:
+        assert error().phase == "verify" and robot.opened_at is None
 
 
 def test_verify_fails_held_when_the_contacts_it_may_locate_run_out():

@@ -67,5 +67,5 @@ def test_with_verify_a_fifth_of_the_faults_move_into_verify_and_the_rest_pair_up
     moved = [v for v in verify if v["phase"] == "verify"]
     assert abs(len(moved) / 300 - VERIFY_SHARE) < 0.07
     # everything but the phase is the episode the campaign without verify runs
-    assert all({**p, "phase": None} == {**v, "phase": None} for p, v in zip(plain, verify))
-    assert sum(p != v for p, v in zip(plain, verify)) == len(moved)
+    assert all({**p, "phase": None} == {**v, "phase": None} for p, v in zip(plain, verify, strict=True))
+    assert sum(p != v for p, v in zip(plain, verify, strict=True)) == len(moved)

@@ -44,6 +44,14 @@ MEASURE_FORCE = 4.0  # N of table force at which the contact point is measured a
 PRESS_SPEED = 0.003  # m/s
 PRESS_TRAVEL = 0.006  # m at most
 LANDED_FRAMES = 2  # consecutive frames the reaction's centre must have moved
+BASELINE_FRAMES = 2  # the first frames of a pivot about a located contact: where its reaction's centre
+# sits before the turn moves it (a contact located ~2 cm off after a slip read a 21 mm shift at 0 deg
+# and was taken for a flat face at 19.8 deg of tilt: a fall, measured)
+BASELINE_NOISE = 0.002  # m: a baseline within this is read noise and ignored (measured first frames: a flat
+# cylinder -0.3, 0.6 mm; a tabasco on its edge 0.1, -1.9 mm)
+LAND_FORCE = 2.0  # N of table force at least, for a frame to count as landed (the centre is a torque
+# over a force: at 0.7 N the read noise alone moved it 9.5 mm and a tabasco tilted 20 deg was taken
+# for flat, measured; the pivot regulates the force near MEASURE_FORCE)
 SLAP_LOAD = 2.0 * MEASURE_FORCE  # N of table force, risen by more than SLAP_RISE N within one frame
 SLAP_RISE = 3.0  # from below SLAP_LOAD: a rigid face slapped flat (a slowly rising force is not one)
 SLAP_HOLD = (MEASURE_FORCE + SLAP_LOAD) / 2  # N the table still carries the frame after, the robot stopped:
@@ -337,9 +345,23 @@ class VerifyAndCorrect(PhaseBehaviour):
         # contact may slide freely: only the component about n counts
         return self._sense * float(tau_P @ self._n) / -dF[2]
 
+    def _moved(self, shift: float | None) -> float | None:
+        """How far (m) the reaction's centre has moved towards the side going down since the pivot
+        about this P began: ``shift`` less where it sat in the first BASELINE_FRAMES frames, if that
+        was more than BASELINE_NOISE beyond P on the side going down (a centre behind P does not make
+        a landing easier). None while the baseline is read or for a weak force."""
+        if shift is None:
+            return None
+        if len(self._baseline) < BASELINE_FRAMES:
+            self._baseline.append(self._sense * shift)
+            return None
+        base = self._sense * float(np.mean(self._baseline))
+        return shift - base if base > BASELINE_NOISE else shift
+
     def _start_track(self) -> None:
         """The pivot's refit of P: every frame since the press but the newest LANDED_FRAMES + 1 (see _shift)."""
         self._track_fit, self._track_new, self._tracked = ContactFit(), deque(), 0
+        self._baseline: list[float] = []  # the first BASELINE_FRAMES shifts (about +n, m) about this P
         for frame in self._press:
             self._track(frame)
 
@@ -371,8 +393,9 @@ class VerifyAndCorrect(PhaseBehaviour):
             self.robot.stop()  # (a cuboid turned 34 deg the wrong way and back pressed 15 N, measured)
             self._moving = False
             return self._relocate(q)
-        shift = self._shift(q, wrench)
-        self._landed = self._landed + 1 if (shift is not None and shift > self.config.flat_shift and past_start) else 0
+        moved = self._moved(self._shift(q, wrench))
+        self._landed = self._landed + 1 if (moved is not None and moved > self.config.flat_shift and past_start
+                                            and -dload >= LAND_FORCE) else 0
         landed = self._landed >= LANDED_FRAMES
         self._lifted = self._lifted + 1 if dload > -LIFT_OFF else 0
         lifted = self._lifted >= LANDED_FRAMES
