@@ -529,6 +529,37 @@ def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch):
     assert error().code.value == "ik_failed" and error().phase == "verify" and robot.opened_at is None
 
 
+def test_verify_passes_the_contact_on_at_its_orientation_when_g_side_is_cut_short(monkeypatch):
+    """The face lies G's side, 0.3 rad away, but the arm cannot turn that way beyond 0.1 rad (the
+    pybullet glue bottles, lipsticks and tabascos: the hand guard cut G's side at once, their faces
+    flat within 3 deg). The other way finds no face. The contact is passed on unverified at the
+    orientation it had (``residual_tilt`` None, no measured tilt), where the open loop would have
+    released it, instead of failing ``tilt_uncorrected`` (the code before this rule)."""
+    import place_skill.behaviours.verify as verify
+    from motion.errors import IKNotConvergedError
+    from motion.rotation import rotation_to_axis_angle
+
+    real = verify.pivot_path
+
+    def limited(model, q, P, axis, *a, **kw):
+        R0 = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")._R0
+        ax, turned = rotation_to_axis_angle(model.tcp_pose(q)[:3, :3] @ R0.T)
+        signed = turned if ax @ R0[:, 1] > 0 else -turned
+        if axis @ R0[:, 1] > 0 and signed > 0.1:
+            raise IKNotConvergedError("pivot: waypoint 1/2 out of reach", 0.01)
+        return real(model, q, P, axis, *a, **kw)
+
+    monkeypatch.setattr(verify, "pivot_path", limited)
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=1)
+    root = build(robot, verify_contact=True, pivot_speed=0.6)
+    node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    assert tick_until_done(root, robot) is Status.SUCCESS, error()
+    assert result().residual_tilt is None and result().contact_tilts == []
+    _, back = rotation_to_axis_angle(robot.kinematics.tcp_pose(robot.q)[:3, :3] @ node._R0.T)
+    assert back < np.radians(1.5)  # turned back to the contact's orientation (the release then rose a little)
+    assert robot.opened_at is not None
+
+
 def _pivot_disturbed(robot: FakeRobot, disturb, **config) -> Status:
     """Run the tree with verification; ``disturb(robot, turned)`` runs every tick the pivot turns."""
     root = build(robot, verify_contact=True, **config)

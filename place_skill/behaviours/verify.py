@@ -88,6 +88,8 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._eased = False  # the press was eased once since the last chunk
         self._slide_back: np.ndarray | None = None  # the contact slide's way back, until it starts
         self._reactions: list = []
+        self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
+        self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
         self._skip = not bool(self.param("verify_contact")) and self.result().strategy != "probe"
@@ -137,10 +139,10 @@ class VerifyAndCorrect(PhaseBehaviour):
         P_G = fit.solve(below, T[:3, :3].T @ np.array([0.0, 0.0, 1.0]), weight)
         return None if P_G is None else T[:3, :3] @ P_G + T[:3, 3]
 
-    def _done(self, residual: float | None) -> Status:
+    def _done(self, residual: float | None, why: str = "contact not verified (no wrist F/T)") -> Status:
         r = self.result()
         r.residual_tilt = residual
-        self.feedback_message = "contact flat" if residual == 0.0 else "contact not verified (no wrist F/T)"
+        self.feedback_message = "contact flat" if residual == 0.0 else why
         return Status.SUCCESS
 
     # -- stages -------------------------------------------------------------------------------
@@ -160,6 +162,8 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self._wiggling(q, wrench)
         if self._stage == "unload":
             return self._unloading(q, wrench)
+        if self._stage == "return":
+            return self._returning(q, wrench)
         return self._pivoting(q, wrench)
 
     def _wiggling(self, q: np.ndarray, wrench: np.ndarray) -> Status:
@@ -265,6 +269,8 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._eased = False
         chunk = min(PIVOT_CHUNK, budget)
         if not self._hand_clears(q, sense, chunk, rise):
+            if sense > 0:
+                self._first_cut = "the hand"
             return self._sense_spent(q, sense, rise, "the hand would come within "
                                      f"{HAND_CLEARANCE * 1000:.0f} mm of the table")
         try:
@@ -272,7 +278,10 @@ class VerifyAndCorrect(PhaseBehaviour):
                               step=chunk / 2, min_angle=chunk / 2, rise=rise)
         except MotionError as exc:  # the arm cannot turn on this way (joint limits): try the other
             if sense > 0:
+                self._first_cut = "the arm"
                 return self._sense_spent(q, sense, rise, f"the arm could not turn on: {exc}")
+            if self._first_cut is not None:
+                return self._return_to_contact(q, f"the arm could not turn on: {exc}")
             return self.fail(from_exception(exc), f"corrective pivot not possible: {exc}")
         except ValueError as exc:
             return self.fail(FailureCode.INTERNAL_ERROR, f"corrective pivot not possible: {exc}")
@@ -303,7 +312,47 @@ class VerifyAndCorrect(PhaseBehaviour):
         if sense > 0:
             return self._pivot(q, -1, self._turned(q) + self.config.max_pivot, rise)
         why = why or f"pivoted {np.degrees(self.config.max_pivot):.0f} deg"
+        if self._first_cut is not None:
+            return self._return_to_contact(q, why)
         return self.fail(FailureCode.TILT_UNCORRECTED, f"no face landed turning either way ({why})")
+
+    def _return_to_contact(self, q: np.ndarray, why: str) -> Status:
+        """G's side was cut short by the hand or the arm and the other way found no face: the face
+        lies G's side, beyond what this grasp can turn to. Turn back about P to the orientation at
+        the contact and pass the contact on unverified (``residual_tilt`` None), where the open
+        loop would have released it (glue bottles, lipsticks, tabascos flat within 3 deg at the
+        contact failed ``tilt_uncorrected`` with G's side cut at once by the hand, measured)."""
+        self._why_unverified = (f"no face landed ({why}; G's side cut short by {self._first_cut}): "
+                                "passed on unverified at the contact's orientation")
+        R = gripper_pose(self.robot, q)[:3, :3] @ self._R0.T
+        axis, angle = rotation_to_axis_angle(R)
+        if angle < 1e-3:
+            return self._done(None, self._why_unverified)
+        try:
+            traj = pivot_path(self.robot.kinematics, q, self._P0, -axis, angle, self.config.pivot_speed,
+                              step=PIVOT_CHUNK / 2, min_angle=angle)
+        except MotionError as exc:
+            return self.fail(from_exception(exc), f"cannot turn back to the contact's orientation: {exc}")
+        self.execute(traj)
+        self._stage = "return"
+        self.feedback_message = "no face within reach: turning back to the contact's orientation"
+        return Status.RUNNING
+
+    def _returning(self, q: np.ndarray, wrench: np.ndarray) -> Status:
+        dload = self._dload(q, wrench)
+        if -dload > RELOCATE_LOAD:
+            self.robot.stop()
+            self._moving = False
+            return self.fail(FailureCode.TILT_UNCORRECTED, f"turning back to the contact's orientation pressed "
+                                                           f"{-dload:.1f} N: held")
+        state, why = self.robot.motion_state()
+        if state is MotionState.RUNNING:
+            return Status.RUNNING
+        self.robot.stop()
+        self._moving = False
+        if state is not MotionState.DONE:
+            return self.fail(FailureCode.MOTION_FAILED, f"turning back {state.value}: {why}")
+        return self._done(None, self._why_unverified)
 
     def _hand_clears(self, q: np.ndarray, sense: int, chunk: float, rise: float) -> bool:
         """Does the hand stay above its floor through the next chunk (or at least not come lower
