@@ -560,6 +560,33 @@ def test_verify_passes_the_contact_on_at_its_orientation_when_g_side_is_cut_shor
     assert robot.opened_at is not None
 
 
+def test_verify_eases_a_press_past_the_slap_level_before_the_pivot_starts():
+    """A face flat already, pressed to ~9 N by the contact slide (pybullet: a pringles can slid to
+    8.2 N): its first chunk slaps it onto the table by 15 N more in one frame. Started from 9 N the
+    slap rule (which needs a start below SLAP_LOAD) missed it and the force limit failed the run
+    (24 N, ``excessive_force``); eased to MEASURE_FORCE first, the slap is a landing."""
+    from place_skill.behaviours.verify import SLAP_LOAD
+
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.0, face_force=15.0)
+    root = build(robot, verify_contact=True)
+    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    pressed, start = [], []
+    for _ in range(6000):
+        root.tick_once()
+        if root.status is not Status.RUNNING:
+            break
+        stage = getattr(verify, "_stage", "") if verify.status is Status.RUNNING else ""
+        if stage == "wiggle" and not pressed:
+            _slide_in_hand(robot, -0.0017)  # +5 N on the ~4 N of the press
+            pressed.append(robot.table_force())
+        if stage == "pivoting" and not start:
+            start.append(robot.table_force())
+        robot.advance(0.01)
+    assert pressed and pressed[0] > SLAP_LOAD
+    assert root.status is Status.SUCCESS, error()
+    assert start[0] < SLAP_LOAD and result().contact_tilts[0] < 0.02 and result().residual_tilt == 0.0
+
+
 def _pivot_disturbed(robot: FakeRobot, disturb, **config) -> Status:
     """Run the tree with verification; ``disturb(robot, turned)`` runs every tick the pivot turns."""
     root = build(robot, verify_contact=True, **config)

@@ -214,8 +214,11 @@ class VerifyAndCorrect(PhaseBehaviour):
             return Status.RUNNING
         self.robot.stop()
         self._moving, self._pressing = False, False
-        if -dload > RELOCATE_LOAD and not self._eased:  # pressed harder than a pivot may start with
-            return self._ease(q)  # (the end of a slide over a flat face: 6 -> 25 N in one frame, measured)
+        if -dload > SLAP_LOAD and not self._eased:  # pressed harder than a pivot may start with: its
+            # slap rule needs a start below SLAP_LOAD (the end of a slide over a flat face: 6 -> 25 N in
+            # one frame; a flat pringles can slid to 8.2 N slapped to 24 N at the first chunk, past
+            # force_limit: excessive_force, measured)
+            return self._ease(q)
         if not self._wiggled:  # turn the friction round: a short slide each way pins the contact's height
             self._wiggled = True
             T = gripper_pose(self.robot, q)
