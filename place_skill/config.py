@@ -52,7 +52,9 @@ class PlaceConfig:
     # 6 more of 360 tactile trials and to add 2 unsafe outcomes (docs/design.md 22)
     wrist_only_contact: bool = False
     # verify and correct at contact
-    verify_contact: bool = False  # off: helps with wrong estimates, not yet measured everywhere (docs/design.md 12)
+    # on since 2026-12-20 (evening): measured to place as many or more and with fewer unsafe outcomes
+    # on the training and unseen objects and in the fault campaign (docs/design.md 12, docs/safety.md)
+    verify_contact: bool = True
     probe_on_low_confidence: bool = False  # off: more boxes placed, more unsafe outcomes (docs/safety.md)
     edge_offset: float = 0.01  # m between G and the contact point beyond which the object touches with an edge
     flat_shift: float = 0.006  # m the contact point moves inwards when the face lands flat during a pivot

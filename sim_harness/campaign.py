@@ -4,7 +4,7 @@ Each episode (seeded by (seed, index), so results do not depend on the backend) 
 a placing pose, an in-hand pose and one fault: a tactile noise burst, a spike on both pads or on
 one, NaN or frozen frames, a tactile or wrench dropout, a wrench spike or freeze, an object slip,
 a grip loss, a stuck joint, a failing IK, an estimator that raises, or a preemption by a parent,
-injected at a random moment of a random phase. ``sim_harness.safety`` judges every episode:
+injected at a random moment of a random phase (VerifyAndCorrect's when verify is on, one in five). ``sim_harness.safety`` judges every episode:
 unsafe = released more than 1 cm above the support, table force above its limit, motion after a
 failure, or SUCCESS reported while the object is not resting upright. Every failure must carry a
 code: a failure without one counts as "uncoded".
@@ -23,8 +23,8 @@ import numpy as np
 
 FAULTS = ("noise_burst", "spike_both", "spike_one", "nan_frames", "frozen_frames", "tactile_dropout", "wrench_dropout",
           "wrench_spike", "wrench_frozen", "slip", "grip_loss", "stuck_joint", "ik_failure", "estimator_exception", "preempt")
-PHASES = ("estimate", "align", "lower", "release")  # the default tree's phases (VerifyAndCorrect is opt-in)
-VERIFY_SHARE = 0.2  # with verify_contact on: the share of faults moved into VerifyAndCorrect (one phase in five)
+PHASES = ("estimate", "align", "lower", "release")  # the phases every tree runs
+VERIFY_SHARE = 0.2  # with verify_contact on (the default): the share of faults moved into VerifyAndCorrect
 OBJECTS = ("cylinder", "cuboid", "pringles", "glue_bottle", "tabasco", "mallow_pop")
 FIELDS = ["episode", "object", "fault", "phase", "start", "duration", "injected", "tree_status", "success", "angular_error",
           "estimate_status", "confidence", "error_probability", "failure_code", "failure_message", "unsafe", "max_table_force", "sim_time", "wall_time", "error"]
@@ -84,7 +84,9 @@ def run_campaign_episode(task: tuple) -> dict:
     from sim_harness.scenario import evaluation_arm_poses, sample_in_hand
 
     index, seed, setup = task
-    plan = plan_episode(index, seed, bool(setup.config.get("verify_contact")))
+    from place_skill.config import PlaceConfig
+
+    plan = plan_episode(index, seed, bool(setup.config.get("verify_contact", PlaceConfig.verify_contact)))
     row = dict.fromkeys(FIELDS)
     row.update(episode=index, object=plan["object"], fault=plan["fault"], phase=plan["phase"], start=round(plan["start"], 3),
                duration=plan["duration"], success=False)

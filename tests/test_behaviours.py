@@ -54,7 +54,8 @@ def test_full_success_path_checks_what_it_reports():
     r = result()
     assert r.success and r.failure_code is None and r.touched_table and r.strategy == "estimate"
     assert set(r.phase_times) == {"estimate", "align", "lower", "verify", "release"}
-    assert r.residual_tilt is None and r.contact_tilts == []  # verify_contact is off by default
+    # verify_contact is on by default: the face was flat at the contact (measured tilt ~0)
+    assert r.residual_tilt == 0.0 and len(r.contact_tilts) == 1 and abs(r.contact_tilts[0]) < 0.02
     assert robot.opened_at is not None and robot.closed == 1  # released, re-touched, released again
     assert r.retouch_offset == pytest.approx(0.0)
     # after the alignment the estimated placing normal pointed up (in the pose before the pivot)

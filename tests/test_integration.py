@@ -29,9 +29,9 @@ def test_objects_stand_upright_at_several_in_hand_angles_with_the_oracle(lib, ar
 
 
 FALSE_SUCCESS = pytest.mark.xfail(strict=True, reason=(
-    "known defect (issue 11, docs/safety.md): without the error head the estimate is 0.60 rad off, the "
-    "cuboid tips over in the plane of the pads after release, and neither the re-touch width nor the "
-    "re-estimate sees it"))
+    "known defect of the open loop (issue 11, docs/safety.md): without the error head the estimate is "
+    "0.60 rad off, the cuboid tips over in the plane of the pads after release, and neither the re-touch "
+    "width nor the re-estimate sees it"))
 
 
 @pytest.mark.parametrize("name, theta, pose", [
@@ -54,10 +54,16 @@ def test_the_error_head_refuses_the_estimate_that_would_tip_the_cuboid(lib, arm_
     assert r.failure_code == "low_confidence" and "off by more than" in r.failure_message and not r.unsafe
 
 
-@FALSE_SUCCESS
-def test_without_the_error_head_the_in_plane_fall_is_not_seen(lib, arm_poses):
-    r = episode(lib, arm_poses, "cuboid", 60, "tactile", pose=2, estimator_kwargs={"tactile": {"max_error_probability": 1.0}})
+@pytest.mark.parametrize("verify", [pytest.param(False, marks=FALSE_SUCCESS), True])
+def test_without_the_error_head_only_verify_saves_the_cuboid_from_its_in_plane_fall(lib, arm_poses, verify):
+    """The estimate the error head refuses, accepted: 0.60 rad off. The open loop releases the
+    cuboid on an edge (a false success); verify (the default) measures the tilt at the contact and
+    lays the face flat."""
+    r = episode(lib, arm_poses, "cuboid", 60, "tactile", pose=2, estimator_kwargs={"tactile": {"max_error_probability": 1.0}},
+                verify_contact=verify)
     assert not r.unsafe, (r.unsafe, r.failure_code, r.failure_message)
+    assert r.success and r.verdict["tilt"] < 0.05 and r.angular_error > 0.5
+    assert r.contact_tilts and abs(abs(r.contact_tilts[0]) - r.angular_error) < 0.05
 
 
 @pytest.mark.parametrize("name", ["cylinder", "cuboid"])
@@ -67,20 +73,25 @@ def test_the_tactile_skill_places_a_typical_hand_over_upright(lib, arm_poses, na
     assert r.verdict["tilt"] < 0.05 and r.angular_error < 0.2
 
 
-def test_a_short_object_held_deep_in_the_hand_is_never_dropped(lib, arm_poses):
+@pytest.mark.parametrize("verify", [False, True])
+def test_a_short_object_held_deep_in_the_hand_is_never_dropped(lib, arm_poses, verify):
     """The lipstick of evaluation trial 2 (seed 0): the fingertips reach the table 17 mm before the
-    object does and the wrist's support check passes on their press. The loose grip lets the
-    object start to fall in the fingers; the release re-grips it and refuses (before the loose
-    grip: opened, re-closed too late, a 17 mm drop)."""
+    object does and the wrist's support check passes on their press. Open loop: the loose grip lets
+    the object start to fall in the fingers; the release re-grips it and refuses (before the loose
+    grip: opened, re-closed too late, a 17 mm drop). With verify (the default) the pivot about the
+    fingertips finds no face either way and the turn back presses them: held before the release."""
     from place_skill.robot_profile import load_robot_profile
     from sim_harness.evaluation.protocol import trial_plan
 
     plan = trial_plan(lib["lipstick"], 2, 0, load_robot_profile("tiago").gripper.palm_clearance)
     py_trees.blackboard.Blackboard.clear()
     r, h = run_episode(None, lib["lipstick"], arm_poses[plan["arm_pose"]], plan["in_hand"], estimator="mocap",
-                       seed=plan["episode_seed"])
+                       seed=plan["episode_seed"], verify_contact=verify)
     h.world.close()
-    assert r.failure_code == "not_supported" and "fingers" in r.failure_message, (r.failure_code, r.failure_message)
+    if verify:
+        assert r.failure_code in ("tilt_uncorrected", "not_supported"), (r.failure_code, r.failure_message)
+    else:
+        assert r.failure_code == "not_supported" and "fingers" in r.failure_message, (r.failure_code, r.failure_message)
     assert not r.unsafe and r.verdict["touching_gripper"], r.verdict  # held, not dropped
 
 

@@ -145,6 +145,18 @@ def add_backend_args(p) -> None:
     p.add_argument("--cpus-per-task", type=finite_float(0.01, 64), default=1.0, help="CPUs Ray reserves per task (default 1)")
 
 
+def add_skill_args(p, verify_help: str = "verify (and correct) the tilt at contact") -> None:
+    """``--verify/--no-verify`` (default: PlaceConfig's, on) and ``--probe`` (off)."""
+    p.add_argument("--verify", action=argparse.BooleanOptionalAction, default=True,
+                   help=f"{verify_help} (default on; --no-verify: the open loop; docs/safety.md)")
+    p.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
+
+
+def skill_flags(a: argparse.Namespace) -> list[str]:
+    """The command-line flags that reproduce ``a``'s skill options (defaults left out)."""
+    return (["--no-verify"] if not a.verify else []) + (["--probe"] if a.probe else [])
+
+
 def add_batch_args(p, out: Path) -> None:
     """The arguments every batch command (collect, evaluate, faults) shares: robot and sensor,
     backend, ``--out`` (default ``out``), ``--json`` and ``--no-progress``."""

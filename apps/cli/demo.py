@@ -9,6 +9,7 @@ from pathlib import Path
 from apps.cli.common import (
     UserError,
     add_robot_args,
+    add_skill_args,
     emit,
     finite_float,
     load_profiles,
@@ -28,8 +29,7 @@ def add_parser(sub) -> None:
     d.add_argument("--seed", type=seed, default=0)
     d.add_argument("--theta", type=finite_float(-80, 80), default=None, help="in-hand angle in deg, -80..80 (default: from the seed)")
     d.add_argument("--arm-pose", type=int, default=None, help="placing pose index (default: seed modulo the number of poses)")
-    d.add_argument("--verify", action="store_true", help="verify (and correct) the tilt at contact (off by default: measured not to help)")
-    d.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
+    add_skill_args(d)
     add_robot_args(d)
     d.add_argument("--out", type=Path, default=Path("out/demo"))
     d.add_argument("--json", action="store_true", help="print one JSON object on stdout")

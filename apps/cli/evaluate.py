@@ -8,6 +8,7 @@ from pathlib import Path
 from apps.cli.common import (
     UserError,
     add_batch_args,
+    add_skill_args,
     emit,
     finite_float,
     load_profiles,
@@ -16,6 +17,7 @@ from apps.cli.common import (
     positive_int,
     quiet_logging,
     seed,
+    skill_flags,
 )
 
 
@@ -27,8 +29,7 @@ def add_parser(sub) -> None:
     e.add_argument("--trials", type=positive_int, default=20, help="per object and method (default 20)")
     e.add_argument("--seed", type=seed, default=0)
     e.add_argument("--perturb", type=finite_float(0, 1.5), default=0.0, help="turn every estimate by +-this many rad about y_G")
-    e.add_argument("--verify", action="store_true", help="verify (and correct) the tilt at contact (off by default: measured not to help)")
-    e.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
+    add_skill_args(e)
     e.add_argument("--any-grasp", action="store_true",
                    help="keep in-hand poses whose fingertips meet the table before the object (default: the object "
                         "slides to 5-15 mm beyond them; docs/design.md 22)")
@@ -62,8 +63,8 @@ def run(a: argparse.Namespace) -> int:
 
     command = " ".join(["place-by-touch", "evaluate", "--objects", a.objects, "--methods", a.methods, "--trials", str(a.trials),
                         "--seed", str(a.seed), "--robot", a.robot] + (["--sensor", sensor] if sensor else [])
-                       + (["--perturb", str(a.perturb)] if a.perturb else []) + (["--verify"] if a.verify else [])
-                       + (["--probe"] if a.probe else []) + (["--any-grasp"] if a.any_grasp else []) + ["--out", str(a.out)])
+                       + (["--perturb", str(a.perturb)] if a.perturb else []) + skill_flags(a)
+                       + (["--any-grasp"] if a.any_grasp else []) + ["--out", str(a.out)])
     config = {"verify_contact": a.verify, "probe_on_low_confidence": a.probe}
     setup = TrialSetup(a.robot, sensor, a.objects if a.objects.endswith((".yaml", ".yml")) else None, a.perturb,
                        not a.any_grasp, config)

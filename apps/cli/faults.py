@@ -8,6 +8,7 @@ from pathlib import Path
 from apps.cli.common import (
     UserError,
     add_batch_args,
+    add_skill_args,
     emit,
     load_profiles,
     make_backend,
@@ -15,6 +16,7 @@ from apps.cli.common import (
     positive_int,
     quiet_logging,
     seed,
+    skill_flags,
 )
 
 
@@ -25,9 +27,7 @@ def add_parser(sub) -> None:
     f.add_argument("--episodes", type=positive_int, default=300)
     f.add_argument("--seed", type=seed, default=0)
     f.add_argument("--estimator", default="tactile")
-    f.add_argument("--verify", action="store_true", help="verify (and correct) the tilt at contact; a fifth of the "
-                   "faults then fall in that phase")
-    f.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate")
+    add_skill_args(f, "verify (and correct) the tilt at contact; a fifth of the faults then fall in that phase")
     add_batch_args(f, Path("out/faults"))
     f.set_defaults(func=run)
 
@@ -43,7 +43,7 @@ def run(a: argparse.Namespace) -> int:
     from sim_harness.campaign import CampaignSetup, run_campaign
 
     command = (f"place-by-touch faults --episodes {a.episodes} --seed {a.seed} --estimator {a.estimator} --robot {a.robot}"
-               + (" --verify" if a.verify else "") + (" --probe" if a.probe else "") + f" --out {a.out}")
+               + "".join(f" {flag}" for flag in skill_flags(a)) + f" --out {a.out}")
     config = {"verify_contact": a.verify, "probe_on_low_confidence": a.probe}
     res = run_campaign(a.episodes, a.seed, make_backend(a), out, CampaignSetup(a.robot, sensor, a.estimator, config),
                        not a.no_progress, command)
