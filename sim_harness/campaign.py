@@ -4,10 +4,10 @@ Each episode (seeded by (seed, index), so results do not depend on the backend) 
 a placing pose, an in-hand pose and one fault: a tactile noise burst, a spike on both pads or on
 one, NaN or frozen frames, a tactile or wrench dropout, a wrench spike or freeze, an object slip,
 a grip loss, a stuck joint, a failing IK, an estimator that raises, or a preemption by a parent,
-injected at a random moment of a random phase (VerifyAndCorrect's when verify is on, one in five). ``sim_harness.safety`` judges every episode:
-unsafe = released more than 1 cm above the support, table force above its limit, motion after a
-failure, or SUCCESS reported while the object is not resting upright. Every failure must carry a
-code: a failure without one counts as "uncoded".
+injected at a random moment of a random phase (with verify on, a fifth in VerifyAndCorrect).
+``sim_harness.safety`` judges every episode: unsafe = released more than 1 cm above the support,
+table force above its limit, motion after a failure, or SUCCESS reported while the object is not
+resting upright. Every failure must carry a code: a failure without one counts as "uncoded".
 """
 
 from __future__ import annotations
@@ -78,14 +78,13 @@ def plan_episode(index: int, seed: int, verify: bool = False) -> dict:
 
 def run_campaign_episode(task: tuple) -> dict:
     """One faulty episode; never raises."""
+    from place_skill.config import PlaceConfig
     from place_skill.robot_profile import load_robot_profile
     from sim_harness.episode import run_episode
     from sim_harness.objects import load_objects
     from sim_harness.scenario import evaluation_arm_poses, sample_in_hand
 
     index, seed, setup = task
-    from place_skill.config import PlaceConfig
-
     plan = plan_episode(index, seed, bool(setup.config.get("verify_contact", PlaceConfig.verify_contact)))
     row = dict.fromkeys(FIELDS)
     row.update(episode=index, object=plan["object"], fault=plan["fault"], phase=plan["phase"], start=round(plan["start"], 3),

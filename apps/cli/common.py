@@ -146,15 +146,27 @@ def add_backend_args(p) -> None:
 
 
 def add_skill_args(p, verify_help: str = "verify (and correct) the tilt at contact") -> None:
-    """``--verify/--no-verify`` (default: PlaceConfig's, on) and ``--probe`` (off)."""
-    p.add_argument("--verify", action=argparse.BooleanOptionalAction, default=True,
-                   help=f"{verify_help} (default on; --no-verify: the open loop; docs/safety.md)")
+    """``--verify/--no-verify`` (default PlaceConfig's) and ``--probe`` (off, as PlaceConfig's)."""
+    from place_skill.config import PlaceConfig
+
+    on_off = {True: "on", False: "off"}
+    p.add_argument("--verify", action=argparse.BooleanOptionalAction, default=PlaceConfig.verify_contact,
+                   help=f"{verify_help} (default {on_off[PlaceConfig.verify_contact]}; --no-verify: the open loop; "
+                        "docs/safety.md)")
     p.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
+
+
+def skill_config(a: argparse.Namespace) -> dict:
+    """The PlaceByTouch options of ``add_skill_args``."""
+    return {"verify_contact": a.verify, "probe_on_low_confidence": a.probe}
 
 
 def skill_flags(a: argparse.Namespace) -> list[str]:
     """The command-line flags that reproduce ``a``'s skill options (defaults left out)."""
-    return (["--no-verify"] if not a.verify else []) + (["--probe"] if a.probe else [])
+    from place_skill.config import PlaceConfig
+
+    flags = {"verify": (a.verify, PlaceConfig.verify_contact), "probe": (a.probe, PlaceConfig.probe_on_low_confidence)}
+    return [f"--{name}" if value else f"--no-{name}" for name, (value, default) in flags.items() if value != default]
 
 
 def add_batch_args(p, out: Path) -> None:

@@ -17,6 +17,7 @@ from apps.cli.common import (
     quiet_logging,
     say,
     seed,
+    skill_config,
 )
 
 
@@ -63,7 +64,7 @@ def run(a: argparse.Namespace) -> int:
 
     try:
         d = run_demo(a.object, a.estimator, a.seed, out, a.objects_file, a.theta, a.arm_pose, say(a), robot=a.robot,
-                     sensor=sensor, verify_contact=a.verify, probe_on_low_confidence=a.probe)
+                     sensor=sensor, **skill_config(a))
     except ObjectDoesNotFitError as exc:
         raise UserError(f"argument --theta: {exc}") from None
     (out / "result.json").write_text(json.dumps(d, indent=2, default=float))

@@ -17,6 +17,7 @@ from apps.cli.common import (
     positive_int,
     quiet_logging,
     seed,
+    skill_config,
     skill_flags,
 )
 
@@ -65,7 +66,7 @@ def run(a: argparse.Namespace) -> int:
                         "--seed", str(a.seed), "--robot", a.robot] + (["--sensor", sensor] if sensor else [])
                        + (["--perturb", str(a.perturb)] if a.perturb else []) + skill_flags(a)
                        + (["--any-grasp"] if a.any_grasp else []) + ["--out", str(a.out)])
-    config = {"verify_contact": a.verify, "probe_on_low_confidence": a.probe}
+    config = skill_config(a)
     setup = TrialSetup(a.robot, sensor, a.objects if a.objects.endswith((".yaml", ".yml")) else None, a.perturb,
                        not a.any_grasp, config)
     res = evaluate(objects, methods, a.trials, make_backend(a), a.seed, out, setup, not a.no_progress, command)

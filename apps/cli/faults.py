@@ -16,6 +16,7 @@ from apps.cli.common import (
     positive_int,
     quiet_logging,
     seed,
+    skill_config,
     skill_flags,
 )
 
@@ -44,7 +45,7 @@ def run(a: argparse.Namespace) -> int:
 
     command = (f"place-by-touch faults --episodes {a.episodes} --seed {a.seed} --estimator {a.estimator} --robot {a.robot}"
                + "".join(f" {flag}" for flag in skill_flags(a)) + f" --out {a.out}")
-    config = {"verify_contact": a.verify, "probe_on_low_confidence": a.probe}
+    config = skill_config(a)
     res = run_campaign(a.episodes, a.seed, make_backend(a), out, CampaignSetup(a.robot, sensor, a.estimator, config),
                        not a.no_progress, command)
     emit(res, a.json, f"{res['episodes']} episodes: {res['unsafe']} unsafe, {res['crashes']} crashed, "
