@@ -561,6 +561,50 @@ def test_verify_passes_the_contact_on_at_its_orientation_when_g_side_is_cut_shor
     assert robot.opened_at is not None
 
 
+@pytest.mark.parametrize("how", ["plan", "motion"])
+def test_a_turn_back_that_cannot_be_made_stops_the_robot_and_keeps_the_object(monkeypatch, how):
+    """As above (G's side cut short, no face the other way), but the turn back to the contact's
+    orientation cannot be planned (the IK fails: ``ik_failed``) or its motion ends other than done
+    (the controller aborts it: ``motion_failed``). Either is a FAILURE of the verify phase with the
+    robot stopped and the gripper still closed: never released on a contact it could not restore."""
+    import place_skill.behaviours.verify as verify
+    from motion.errors import IKNotConvergedError
+    from motion.rotation import rotation_to_axis_angle
+
+    real = verify.pivot_path
+
+    def limited(model, q, P, axis, *a, **kw):
+        R0 = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")._R0
+        if "rise" not in kw:  # the turn back (the pivots' chunks bound their rise)
+            if how == "plan":
+                raise IKNotConvergedError("pivot: waypoint 1/3 out of reach", 0.02)
+            return real(model, q, P, axis, *a, **kw)
+        ax, turned = rotation_to_axis_angle(model.tcp_pose(q)[:3, :3] @ R0.T)
+        signed = turned if ax @ R0[:, 1] > 0 else -turned
+        if axis @ R0[:, 1] > 0 and signed > 0.1:
+            raise IKNotConvergedError("pivot: waypoint 1/2 out of reach", 0.01)
+        return real(model, q, P, axis, *a, **kw)
+
+    monkeypatch.setattr(verify, "pivot_path", limited)
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=1)
+    root = build(robot, verify_contact=True, pivot_speed=0.6)
+    node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    aborted = False
+    for _ in range(6000):
+        root.tick_once()
+        if root.status is not Status.RUNNING:
+            break
+        if how == "motion" and not aborted and getattr(node, "_stage", "") == "return" and robot.state is MotionState.RUNNING:
+            robot.state, robot.traj, aborted = MotionState.FAILED, None, True  # the controller gives up
+        robot.advance(0.01)
+    assert root.status is Status.FAILURE
+    e = error()
+    assert e.phase == "verify" and "turn" in e.message and "back" in e.message, e
+    assert e.code.value == ("ik_failed" if how == "plan" else "motion_failed"), e
+    assert (how == "motion") == aborted
+    assert robot.opened_at is None and robot.stops >= 1 and robot.traj is None and not result().success
+
+
 def test_verify_eases_a_press_past_the_slap_level_before_the_pivot_starts():
     """A face flat already, pressed to ~9 N by the contact slide (pybullet: a pringles can slid to
     8.2 N): its first chunk slaps it onto the table by 15 N more in one frame. Started from 9 N the
