@@ -632,6 +632,44 @@ def test_verify_eases_a_press_past_the_slap_level_before_the_pivot_starts():
     assert start[0] < SLAP_LOAD and result().contact_tilts[0] < 0.02 and result().residual_tilt == 0.0
 
 
+@pytest.mark.parametrize("how", ["plan", "motion"])
+def test_an_ease_that_cannot_be_made_stops_the_robot_and_keeps_the_object(monkeypatch, how):
+    """The press past the slap level of the test above must be eased before the pivot; the ease
+    cannot be planned (``ik_failed``) or its motion ends failed (``motion_failed``): a FAILURE of
+    the verify phase, the robot stopped, the gripper closed."""
+    import place_skill.behaviours.verify as verify
+    from place_skill.behaviours.verify import SLAP_LOAD
+
+    real = verify.retreat_plan
+
+    def blocked(*a, **kw):
+        raise IKNotConvergedError("retreat: waypoint 1/2 out of reach", 0.01)
+
+    if how == "plan":
+        monkeypatch.setattr(verify, "retreat_plan", blocked)
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.0, face_force=15.0)
+    root = build(robot, verify_contact=True)
+    node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    pressed, aborted = [], False
+    for _ in range(6000):
+        root.tick_once()
+        if root.status is not Status.RUNNING:
+            break
+        stage = getattr(node, "_stage", "") if node.status is Status.RUNNING else ""
+        if stage == "wiggle" and not pressed:
+            _slide_in_hand(robot, -0.0017)
+            pressed.append(robot.table_force())
+        if how == "motion" and stage == "unload" and not aborted and robot.state is MotionState.RUNNING:
+            robot.state, robot.traj, aborted = MotionState.FAILED, None, True
+        robot.advance(0.01)
+    assert pressed and pressed[0] > SLAP_LOAD and verify.retreat_plan is (blocked if how == "plan" else real)
+    assert root.status is Status.FAILURE
+    e = error()
+    assert e.phase == "verify" and e.code.value == ("ik_failed" if how == "plan" else "motion_failed"), e
+    assert (how == "motion") == aborted and (how == "plan" or "easing" in e.message)
+    assert robot.opened_at is None and robot.stops >= 1 and not result().success
+
+
 def _pivot_disturbed(robot: FakeRobot, disturb, **config) -> Status:
     """Run the tree with verification; ``disturb(robot, turned)`` runs every tick the pivot turns."""
     root = build(robot, verify_contact=True, **config)
