@@ -421,6 +421,91 @@ def test_a_slip_during_the_descent_fails_and_stops():
     assert robot.stops >= 1 and robot.opened_at is None
 
 
+class _PadGain(FakeRobot):
+    """``gain`` (2,) scales each pad's image: a settling grasp that shifts the load between the
+    pads (the realistic pads: one pad -30 % for a box turning by 0.2 deg in the hand)."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.gain = np.ones(2)
+
+    def tactile(self):
+        img = super().tactile()
+        return None if img is None else (img * self.gain[:, None, None]).astype(np.float32)
+
+
+def _descend_with(robot: _PadGain, root, disturb) -> Status:
+    """Tick to the end; ``disturb(robot, seconds since the descent began)`` runs every tick of it."""
+    for _ in range(8000):
+        root.tick_once()
+        if root.status is not Status.RUNNING:
+            return root.status
+        if len(robot.executed) >= 2 and read(NS, "contact") is None:
+            disturb(robot, robot.t - robot.executed_at[1])
+        robot.advance(0.01)
+    return root.status
+
+
+@pytest.fixture
+def executed_at(monkeypatch):
+    """FakeRobot records when each trajectory started (``executed_at``)."""
+    real = FakeRobot.execute
+
+    def execute(self, traj):
+        self.__dict__.setdefault("executed_at", []).append(self.t)
+        real(self, traj)
+
+    monkeypatch.setattr(FakeRobot, "execute", execute)
+
+
+@pytest.mark.usefixtures("executed_at")
+def test_a_pad_that_loses_part_of_its_reading_is_rechecked_and_the_descent_goes_on():
+    """The right pad loses 40 % of its reading 1 s into the descent, the object's line unchanged:
+    the descent stops, the object is estimated again held still, the estimate agrees, and the
+    descent goes on (a fresh trajectory) to the table: placed. (Before, object_slipped.)"""
+    robot = _PadGain(theta=0.5, contact_height=CONTACT)
+    root = build(robot)
+
+    def settle(r, t):
+        if t > 1.0:
+            r.gain = np.array([1.0, 0.6])
+
+    assert _descend_with(robot, root, settle) is Status.SUCCESS, error()
+    assert result().success and len(robot.executed) >= 4  # alignment, descent, the descent resumed, ...
+    resumed = robot.executed_at[2] - robot.executed_at[1]
+    assert 1.0 < resumed < 1.5  # after the frames held still
+
+
+@pytest.mark.usefixtures("executed_at")
+@pytest.mark.parametrize("case", ["turned", "most_lost", "again"])
+def test_a_pad_loss_fails_when_the_estimate_moved_the_pad_lost_most_or_it_keeps_coming(case, monkeypatch):
+    """The same loss with the line turned by 0.5 rad (the placing normal moved: object_slipped);
+    a pad left with 30 % of its reading (the grasp is lost: no recheck); losses that keep coming
+    (the right pad, then the left: with RECHECKS = 1 the first is cleared, the second fails).
+    Robot stopped, gripper closed."""
+    import place_skill.behaviours.descent as descent
+
+    monkeypatch.setattr(descent, "RECHECKS", 1)
+    robot = _PadGain(theta=0.5, contact_height=None)
+    root = build(robot)
+
+    def disturb(r, t):
+        if case == "turned" and t > 1.0:
+            r.gain, r.theta = np.array([1.0, 0.6]), 1.0
+        elif case == "most_lost" and t > 1.0:
+            r.gain = np.array([1.0, 0.3])
+        elif case == "again" and t > 1.0:
+            r.gain = np.array([1.0 if t < 2.0 else 0.6, 0.6])
+
+    assert _descend_with(robot, root, disturb) is Status.FAILURE
+    e = error()
+    assert e.code.value == "object_slipped" and e.phase == "lower", e
+    expect = {"turned": "placing normal estimated again moved by", "most_lost": "keeps 30 % of its reading",
+              "again": "again, after 1 that a fresh estimate cleared"}[case]
+    assert expect in e.message, e.message
+    assert robot.stops >= 1 and robot.opened_at is None and robot.state is not MotionState.RUNNING
+
+
 @pytest.mark.parametrize("estimator", ["pca", "pca_ft"])
 def test_a_slip_during_the_alignment_fails_before_the_descent(estimator, monkeypatch):
     """Also for an estimator that reads the wrench too (pca_ft), with a pads-only judge loaded:

@@ -12,7 +12,13 @@ press is accepted as a contact of the wrist alone (``Contact.pads_agree`` False)
 (``wrist_only_contact``, off by default) and the robot can loosen its grip: the release's
 loose-grip test then tells the object standing on the table from the fingertips standing on it.
 Otherwise it is refused as implausible. A suspected contact whose force vanishes (a glitch) resumes the
-descent, at most ``MAX_RESUMES`` times. It stops the robot on every outcome but "keep going".
+descent, at most ``MAX_RESUMES`` times. A pad that loses its reading without a table contact
+(``Evidence.slip``) stops the descent and the object is estimated again, held still (SLIP_WINDOW
+frames, at least the detector's calibration samples): an estimate that is trusted and within ``slip_threshold`` of the one the alignment used
+means the grasp only settled (the realistic pads lose 30 % of a reading when a held box turns by
+0.2 deg, measured), and the descent goes on with a fresh contact reference (those frames), at most ``RECHECKS``
+times; a pad left with less than KEPT_READING of its reading, or an estimate that moved, fails
+``object_slipped``. It stops the robot on every outcome but "keep going".
 With the realistic pads a 1 N object's contact moves them little until the table carries a few
 newtons (measured: left pad -0.4 sigma, right +4.4 sigma at 0.7 N): hence the press.
 """
@@ -25,9 +31,11 @@ import numpy as np
 from py_trees.common import Status
 
 from estimators.base import Estimator
+from estimators.types import Observation
+from estimators.window import window_estimate
 from motion.descent import descent_plan
 from place_skill.behaviours.base import PhaseBehaviour
-from place_skill.behaviours.slip_watch import SlipWatch
+from place_skill.behaviours.slip_watch import SLIP_WINDOW, SlipWatch
 from place_skill.contact import ContactConfig, ContactDetector
 from place_skill.contact_point import contact_point, reaction
 from place_skill.errors import FailureCode
@@ -40,6 +48,10 @@ PRESS_FORCE = 8.0  # N of load drop at which a contact the pads do not confirm i
 PIVOT_DEPTH = 0.08  # m below G: the height prior of the contact point (a typical grasp-to-face distance)
 GONE_FRAMES = 3  # frames without force evidence after which a suspected contact was a glitch
 MAX_RESUMES = 3  # suspected contacts that vanished, after which the streams are not trusted
+RECHECKS = 2  # pad losses a fresh estimate may clear; the next one fails object_slipped
+# a pad left with less than this share of the reading it had when the descent began has lost the
+# grasp: no recheck (a settling grasp cost the realistic pads 30-42 % of one pad's reading, measured)
+KEPT_READING = 0.5
 
 
 @dataclass
@@ -58,11 +70,9 @@ class Descent:
     def __init__(self, phase: PhaseBehaviour, threshold: float, speed: float, travel: float,
                  slip_estimator: Estimator | None = None):
         self.phase, self.robot, cfg = phase, phase.robot, phase.config
-        self.detector = ContactDetector(
-            ContactConfig(threshold, force=cfg.contact_force, calibration_samples=cfg.contact_calibration_samples,
-                          force_limit=cfg.force_limit),
-            has_force=self.robot.has_wrench,
-        )
+        self._contact_config = ContactConfig(threshold, force=cfg.contact_force, calibration_samples=cfg.contact_calibration_samples,
+                                             force_limit=cfg.force_limit)
+        self.detector = ContactDetector(self._contact_config, has_force=self.robot.has_wrench)
         self.tactile_guard, self.wrench_guard = phase.guards()
         self.travel, self.speed = travel, speed
         q = self.robot.joint_positions()
@@ -72,6 +82,11 @@ class Descent:
         self._confirming_since: float | None = None
         self._gone = 0
         self.resumes = 0
+        self.rechecks = 0  # pad losses cleared by a fresh estimate
+        self._recheck: list[Observation] | None = None  # frames held still after a pad lost its reading
+        self._held: list[float | None] = []  # the wrist's carried load (N) at those frames
+        self._lost = ""  # what the detector saw when it did
+        self._initial: np.ndarray | None = None  # each pad's mean reading when the descent began (calibrated)
         self.free_wrench: np.ndarray | None = None
         self.reactions: list = []  # (dF_W, dtau_W, o_W) while pressing: locate the contact
         self.slip_watch = None if slip_estimator is None else SlipWatch(slip_estimator, cfg.slip_threshold, cfg.estimate_max_jump,
@@ -111,8 +126,23 @@ class Descent:
         d = self.detector
         if ev.overload:
             return self._end(code=FailureCode.EXCESSIVE_FORCE, message=f"{d.describe()} (limit {self.phase.config.force_limit} N)")
+        if self._recheck is not None:
+            return self._rechecking(ev, q, tactile, wrench, now)
+        if self._initial is None and d.calibrated:
+            self._initial = np.maximum(np.asarray(d.reference, dtype=float), 1e-9)
         if ev.slip:
-            return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"{d.describe()}: a pad lost its reading without a table contact: the object slipped in the grasp")
+            lost = f"{d.describe()}: a pad lost its reading without a table contact"
+            kept = np.asarray(tactile, dtype=float).reshape(2, -1).mean(axis=1) / self._initial
+            if kept.min() < KEPT_READING:
+                return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"{lost} (it keeps {100 * kept.min():.0f} % of "
+                                                                          "its reading): the object slipped in the grasp")
+            if self.slip_watch is None or self._confirming_since is not None or self.rechecks >= RECHECKS:
+                again = f" again, after {self.rechecks} that a fresh estimate cleared" if self.rechecks else ""
+                return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"{lost}{again}: the object slipped in the grasp")
+            r.stop()  # hold still and estimate again: a slip, or a grasp that settled?
+            self.phase._moving = False
+            self._recheck, self._held, self._lost = [], [], lost
+            return None
         if self._confirming_since is not None:
             return self._confirm(ev, q, now, wrench)
         suspect = ev.force if r.has_wrench else ev.touch
@@ -171,6 +201,46 @@ class Descent:
         left = self.travel - (self.z_start - float(r.kinematics.tcp_pose(q)[2, 3]))
         self._confirming_since = None
         d.unfreeze()
+        if left <= 1e-3:
+            return self._end(code=FailureCode.NO_TABLE_CONTACT, message=f"no table contact within {self.travel:.3f} m of descent")
+        self._go(q, left, self.speed)
+        return None
+
+    def _rechecking(self, ev, q: np.ndarray, tactile, wrench, now: float) -> Outcome | None:
+        """Held still after a pad lost its reading: collect SLIP_WINDOW frames, estimate again and
+        go on only if the estimate is trusted and the placing normal (in G) stayed within
+        ``slip_threshold`` of the estimate the alignment used; a load change meanwhile fails."""
+        d, cfg, est = self.detector, self.phase.config, self.slip_watch.estimator
+        if ev.overload:
+            return self._end(code=FailureCode.EXCESSIVE_FORCE, message=f"{d.describe()} (limit {cfg.force_limit} N)")
+        if ev.force:
+            return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"{self._lost}, then the wrist's load changed while "
+                                                                      f"holding still ({d.describe()}): the object slipped")
+        R_WG = self.robot.kinematics.tcp_pose(q)[:3, :3]
+        mocap = self.robot.mocap() if est.needs_mocap else None
+        self._recheck.append(Observation(np.asarray(tactile, dtype=float), R_WG,
+                                         None if wrench is None else np.asarray(wrench, dtype=float), now, mocap,
+                                         self.robot.pad_layout))
+        self._held.append(self.phase.load(wrench, q))
+        if len(self._recheck) < max(SLIP_WINDOW, self._contact_config.calibration_samples):
+            return None
+        again, first = window_estimate(est, self._recheck, cfg.estimate_max_jump), self.phase.get("estimate")
+        if not again.ok or first is None or first.R_GO is None:
+            why = f"{again.status.value}: {again.reason}" if not again.ok else "no estimate to compare with"
+            return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"{self._lost}, and the object estimated again held "
+                                                                      f"still is not trusted ({why}): it may have slipped")
+        moved = float(np.arccos(np.clip(again.z_p_G @ first.z_p_G, -1.0, 1.0)))
+        if moved > cfg.slip_threshold:
+            return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"{self._lost}, and the placing normal estimated again "
+                                                                      f"moved by {moved:.2f} rad (> {cfg.slip_threshold}): "
+                                                                      "the object slipped in the grasp")
+        self.rechecks += 1
+        self.detector = ContactDetector(self._contact_config, has_force=self.robot.has_wrench)
+        for o, load in zip(self._recheck, self._held, strict=True):  # its references: the frames held still
+            self.detector.update(o.tactile, o.timestamp, load)
+        self._recheck = None
+        self.slip_watch.restart_window()
+        left = self.travel - (self.z_start - float(self.robot.kinematics.tcp_pose(q)[2, 3]))
         if left <= 1e-3:
             return self._end(code=FailureCode.NO_TABLE_CONTACT, message=f"no table contact within {self.travel:.3f} m of descent")
         self._go(q, left, self.speed)
