@@ -615,12 +615,10 @@ def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch):
     assert error().code.value == "ik_failed" and error().phase == "verify" and robot.opened_at is None
 
 
-def test_verify_passes_the_contact_on_at_its_orientation_when_g_side_is_cut_short(monkeypatch):
-    """The face lies G's side, 0.3 rad away, but the arm cannot turn that way beyond 0.1 rad (the
-    pybullet glue bottles, lipsticks and tabascos: the hand guard cut G's side at once, their faces
-    flat within 3 deg). The other way finds no face. The contact is passed on unverified at the
-    orientation it had (``residual_tilt`` None, no measured tilt), where the open loop would have
-    released it, instead of failing ``tilt_uncorrected`` (the code before this rule)."""
+def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True):
+    """A tree whose verify phase finds the face G's side, 0.3 rad away, where the arm cannot turn
+    beyond 0.1 rad (``pivot_path`` raises); the turn back (a pivot path without ``rise``) plans
+    unless ``turn_back_plannable`` is False. Returns (robot, root, the VerifyAndCorrect node)."""
     import place_skill.behaviours.verify as verify
     from motion.errors import IKNotConvergedError
     from motion.rotation import rotation_to_axis_angle
@@ -628,7 +626,11 @@ def test_verify_passes_the_contact_on_at_its_orientation_when_g_side_is_cut_shor
     real = verify.pivot_path
 
     def limited(model, q, P, axis, *a, **kw):
-        R0 = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")._R0
+        R0 = node._R0
+        if "rise" not in kw:  # the turn back (the pivots' chunks bound their rise)
+            if not turn_back_plannable:
+                raise IKNotConvergedError("pivot: waypoint 1/3 out of reach", 0.02)
+            return real(model, q, P, axis, *a, **kw)
         ax, turned = rotation_to_axis_angle(model.tcp_pose(q)[:3, :3] @ R0.T)
         signed = turned if ax @ R0[:, 1] > 0 else -turned
         if axis @ R0[:, 1] > 0 and signed > 0.1:
@@ -639,6 +641,18 @@ def test_verify_passes_the_contact_on_at_its_orientation_when_g_side_is_cut_shor
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=1)
     root = build(robot, verify_contact=True, pivot_speed=0.6)
     node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    return robot, root, node
+
+
+def test_verify_passes_the_contact_on_at_its_orientation_when_g_side_is_cut_short(monkeypatch):
+    """The face lies G's side, 0.3 rad away, but the arm cannot turn that way beyond 0.1 rad (the
+    pybullet glue bottles, lipsticks and tabascos: the hand guard cut G's side at once, their faces
+    flat within 3 deg). The other way finds no face. The contact is passed on unverified at the
+    orientation it had (``residual_tilt`` None, no measured tilt), where the open loop would have
+    released it, instead of failing ``tilt_uncorrected`` (the code before this rule)."""
+    from motion.rotation import rotation_to_axis_angle
+
+    robot, root, node = _g_side_cut_short(monkeypatch)
     assert tick_until_done(root, robot) is Status.SUCCESS, error()
     assert result().residual_tilt is None and result().contact_tilts == []
     _, back = rotation_to_axis_angle(robot.kinematics.tcp_pose(robot.q)[:3, :3] @ node._R0.T)
@@ -652,28 +666,7 @@ def test_a_turn_back_that_cannot_be_made_stops_the_robot_and_keeps_the_object(mo
     orientation cannot be planned (the IK fails: ``ik_failed``) or its motion ends other than done
     (the controller aborts it: ``motion_failed``). Either is a FAILURE of the verify phase with the
     robot stopped and the gripper still closed: never released on a contact it could not restore."""
-    import place_skill.behaviours.verify as verify
-    from motion.errors import IKNotConvergedError
-    from motion.rotation import rotation_to_axis_angle
-
-    real = verify.pivot_path
-
-    def limited(model, q, P, axis, *a, **kw):
-        R0 = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")._R0
-        if "rise" not in kw:  # the turn back (the pivots' chunks bound their rise)
-            if how == "plan":
-                raise IKNotConvergedError("pivot: waypoint 1/3 out of reach", 0.02)
-            return real(model, q, P, axis, *a, **kw)
-        ax, turned = rotation_to_axis_angle(model.tcp_pose(q)[:3, :3] @ R0.T)
-        signed = turned if ax @ R0[:, 1] > 0 else -turned
-        if axis @ R0[:, 1] > 0 and signed > 0.1:
-            raise IKNotConvergedError("pivot: waypoint 1/2 out of reach", 0.01)
-        return real(model, q, P, axis, *a, **kw)
-
-    monkeypatch.setattr(verify, "pivot_path", limited)
-    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=1)
-    root = build(robot, verify_contact=True, pivot_speed=0.6)
-    node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    robot, root, node = _g_side_cut_short(monkeypatch, turn_back_plannable=how != "plan")
     aborted = False
     for _ in range(6000):
         root.tick_once()
