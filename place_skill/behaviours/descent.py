@@ -14,10 +14,11 @@ loose-grip test then tells the object standing on the table from the fingertips 
 Otherwise it is refused as implausible. A suspected contact whose force vanishes (a glitch) resumes the
 descent, at most ``MAX_RESUMES`` times. A pad that loses its reading without a table contact
 (``Evidence.slip``) stops the descent and the object is estimated again, held still (SLIP_WINDOW
-frames, at least the detector's calibration samples): an estimate that is trusted and within ``slip_threshold`` of the one the alignment used
-means the grasp only settled (the realistic pads lose 30 % of a reading when a held box turns by
-0.2 deg, measured), and the descent goes on with a fresh contact reference (those frames), at most ``RECHECKS``
-times; a pad left with less than KEPT_READING of its reading, or an estimate that moved, fails
+frames, at least the detector's calibration samples): an estimate that is trusted and within
+``slip_threshold`` of the one the alignment used means the grasp only settled (the realistic pads
+lose 30 % of a reading when a held box turns by 0.2 deg, measured), and the descent goes on with a
+contact reference calibrated on those frames, at most ``RECHECKS`` times; a pad left with less than
+KEPT_READING of its reading, an estimate that moved, or a load change while held fails
 ``object_slipped``. It stops the robot on every outcome but "keep going".
 With the realistic pads a 1 N object's contact moves them little until the table carries a few
 newtons (measured: left pad -0.4 sigma, right +4.4 sigma at 0.7 N): hence the press.
