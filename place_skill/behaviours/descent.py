@@ -199,9 +199,13 @@ class Descent:
             self.slip_watch.restart_window()
         if self.resumes > MAX_RESUMES:
             return self._end(code=FailureCode.SENSOR_INVALID, message=f"{self.resumes} suspected contacts vanished: the streams are not trustworthy")
-        left = self.travel - (self.z_start - float(r.kinematics.tcp_pose(q)[2, 3]))
         self._confirming_since = None
         d.unfreeze()
+        return self._go_on(q)
+
+    def _go_on(self, q: np.ndarray) -> Outcome | None:
+        """Resume the descent for the rest of its travel from ``q`` (none left: no table contact)."""
+        left = self.travel - (self.z_start - float(self.robot.kinematics.tcp_pose(q)[2, 3]))
         if left <= 1e-3:
             return self._end(code=FailureCode.NO_TABLE_CONTACT, message=f"no table contact within {self.travel:.3f} m of descent")
         self._go(q, left, self.speed)
@@ -210,10 +214,9 @@ class Descent:
     def _rechecking(self, ev, q: np.ndarray, tactile, wrench, now: float) -> Outcome | None:
         """Held still after a pad lost its reading: collect SLIP_WINDOW frames, estimate again and
         go on only if the estimate is trusted and the placing normal (in G) stayed within
-        ``slip_threshold`` of the estimate the alignment used; a load change meanwhile fails."""
+        ``slip_threshold`` of the estimate the alignment used; a load change meanwhile fails (an
+        overload is :meth:`step`'s, checked before this)."""
         d, cfg, est = self.detector, self.phase.config, self.slip_watch.estimator
-        if ev.overload:
-            return self._end(code=FailureCode.EXCESSIVE_FORCE, message=f"{d.describe()} (limit {cfg.force_limit} N)")
         if ev.force:
             return self._end(code=FailureCode.OBJECT_SLIPPED, message=f"{self._lost}, then the wrist's load changed while "
                                                                       f"holding still ({d.describe()}): the object slipped")
@@ -241,11 +244,7 @@ class Descent:
             self.detector.update(o.tactile, o.timestamp, load)
         self._recheck = None
         self.slip_watch.restart_window()
-        left = self.travel - (self.z_start - float(self.robot.kinematics.tcp_pose(q)[2, 3]))
-        if left <= 1e-3:
-            return self._end(code=FailureCode.NO_TABLE_CONTACT, message=f"no table contact within {self.travel:.3f} m of descent")
-        self._go(q, left, self.speed)
-        return None
+        return self._go_on(q)
 
     def _slipped(self, q: np.ndarray, tactile, wrench, now: float) -> float | None:
         """Feed the slip watch a free-air frame; the angle the object turned by, once beyond the threshold."""
