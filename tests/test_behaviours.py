@@ -683,6 +683,27 @@ def test_a_turn_back_that_cannot_be_made_stops_the_robot_and_keeps_the_object(mo
     assert robot.opened_at is None and robot.stops >= 1 and robot.traj is None and not result().success
 
 
+def _pressed_past_slap(at) -> tuple:
+    """A flat face whose press the contact slide drives past SLAP_LOAD: the object slides 1.7 mm
+    down in the hand when verify's wiggle begins (+5 N on the ~4 N of the press). Ticks to the end;
+    ``at(robot, verify's stage)`` runs every tick. Returns (robot, root, [the press after the slide])."""
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.0, face_force=15.0)
+    root = build(robot, verify_contact=True)
+    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    pressed = []
+    for _ in range(6000):
+        root.tick_once()
+        if root.status is not Status.RUNNING:
+            break
+        stage = getattr(verify, "_stage", "") if verify.status is Status.RUNNING else ""
+        if stage == "wiggle" and not pressed:
+            _slide_in_hand(robot, -0.0017)
+            pressed.append(robot.table_force())
+        at(robot, stage)
+        robot.advance(0.01)
+    return robot, root, pressed
+
+
 def test_verify_eases_a_press_past_the_slap_level_before_the_pivot_starts():
     """A face flat already, pressed to ~9 N by the contact slide (pybullet: a pringles can slid to
     8.2 N): its first chunk slaps it onto the table by 15 N more in one frame. Started from 9 N the
@@ -690,21 +711,13 @@ def test_verify_eases_a_press_past_the_slap_level_before_the_pivot_starts():
     (24 N, ``excessive_force``); eased to MEASURE_FORCE first, the slap is a landing."""
     from place_skill.behaviours.verify import SLAP_LOAD
 
-    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.0, face_force=15.0)
-    root = build(robot, verify_contact=True)
-    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
-    pressed, start = [], []
-    for _ in range(6000):
-        root.tick_once()
-        if root.status is not Status.RUNNING:
-            break
-        stage = getattr(verify, "_stage", "") if verify.status is Status.RUNNING else ""
-        if stage == "wiggle" and not pressed:
-            _slide_in_hand(robot, -0.0017)  # +5 N on the ~4 N of the press
-            pressed.append(robot.table_force())
+    start = []
+
+    def at(robot, stage):
         if stage == "pivoting" and not start:
             start.append(robot.table_force())
-        robot.advance(0.01)
+
+    robot, root, pressed = _pressed_past_slap(at)
     assert pressed and pressed[0] > SLAP_LOAD
     assert root.status is Status.SUCCESS, error()
     assert start[0] < SLAP_LOAD and result().contact_tilts[0] < 0.02 and result().residual_tilt == 0.0
@@ -725,21 +738,15 @@ def test_an_ease_that_cannot_be_made_stops_the_robot_and_keeps_the_object(monkey
 
     if how == "plan":
         monkeypatch.setattr(verify, "retreat_plan", blocked)
-    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.0, face_force=15.0)
-    root = build(robot, verify_contact=True)
-    node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
-    pressed, aborted = [], False
-    for _ in range(6000):
-        root.tick_once()
-        if root.status is not Status.RUNNING:
-            break
-        stage = getattr(node, "_stage", "") if node.status is Status.RUNNING else ""
-        if stage == "wiggle" and not pressed:
-            _slide_in_hand(robot, -0.0017)
-            pressed.append(robot.table_force())
+    aborted = []
+
+    def at(robot, stage):
         if how == "motion" and stage == "unload" and not aborted and robot.state is MotionState.RUNNING:
-            robot.state, robot.traj, aborted = MotionState.FAILED, None, True
-        robot.advance(0.01)
+            robot.state, robot.traj = MotionState.FAILED, None
+            aborted.append(True)
+
+    robot, root, pressed = _pressed_past_slap(at)
+    aborted = bool(aborted)
     assert pressed and pressed[0] > SLAP_LOAD and verify.retreat_plan is (blocked if how == "plan" else real)
     assert root.status is Status.FAILURE
     e = error()
