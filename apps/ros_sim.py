@@ -7,8 +7,8 @@ rows x columns), ``wrist_ft`` (WrenchStamped in G), ``mocap/object_pose`` (PoseS
 placing frame with the tracker's noise and dropouts), ``~/placing_frame_truth`` (its ground truth)
 and, with ``publish_clock``, ``/clock`` (simulated time: run the skill with use_sim_time:=true).
 Follows trajectory_msgs/JointTrajectory on the profile's arm and gripper command topics like a
-joint-trajectory controller (a gripper target above the fingers' position opens, below closes
-with the grasp force).
+joint-trajectory controller (an arm trajectory without points holds the arm where it is; a
+gripper target above the fingers' position opens, below closes with the grasp force).
 
 Services: ``~/handover`` (Trigger): a new hand-over with the parameters ``object``, ``seed``,
 ``theta_deg``, ``arm_pose``; ``~/judge`` (Trigger): the physics verdict as JSON (success = upright
@@ -157,6 +157,9 @@ class SimRobotNode(Node):
 
     # -- controllers ------------------------------------------------------------------------
     def _on_arm(self, msg: JointTrajectory) -> None:
+        if not msg.points:  # the controllers' convention: an empty trajectory cancels and holds here
+            self.robot.stop()
+            return
         to_urdf = dict(zip(self.arm_ros, self.arm_urdf, strict=True))
         msg.joint_names = [to_urdf.get(n, n) for n in msg.joint_names]
         try:

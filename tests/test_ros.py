@@ -24,7 +24,6 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from place_skill.errors import FailureCode  # noqa: E402
-from place_skill.ros.robot import HOLD_TIME  # noqa: E402
 
 PlaceByTouch = interfaces.PlaceByTouch
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -40,6 +39,8 @@ ENV = dict(os.environ, ROS_DOMAIN_ID=DOMAIN, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCA
 # latency itself is measured in bench/bench_ros_latency.py.
 SLOW_DESCENT = "descent_speed:=0.015"
 STILL = 2e-5  # m: the torso counts as still within this of where it came to rest
+HELD_BACK = 1e-4  # m: how far the torso may spring back up after a hold at its own position
+SETTLE = 0.05  # s of sim time for the held torso to come to rest
 
 
 def start(kind: str, *params: str, ns: str = "") -> subprocess.Popen:
@@ -205,11 +206,10 @@ def test_cancel_mid_descent_answers_canceled_and_stops_the_arm(ros_env):
     after = [z for t, _, z in seen["q"] if t > seen["cancel_t"] + 0.3]
     assert after and max(after) - min(after) < 1e-3  # the torso stands still after the cancel
     # ... and stopped descending within 50 ms of simulated time of the cancel request (the joint
-    # states' stamps, 10 ms apart). The hold targets the last joint state the skill had received
-    # (RosRobot.stop), which can be one state older than this client's: while the hold interpolates
-    # (HOLD_TIME) the torso moves back up by what it descended between that state and the stop, and
-    # comes to rest there, no higher than where it was at the request (plus one state's descent).
-    # On a slow host the stop can take two states (CI: 20 ms, 0.30 mm back at 15 mm/s).
+    # states' stamps, 10 ms apart). The stop is an empty trajectory (RosRobot.stop): the simulated
+    # controller holds where it is when the command arrives, so the torso neither goes on down nor
+    # moves back up to an older joint state (the one-point hold at the skill's newest state, which
+    # lagged by up to four states on the loaded CI host, moved it back 1.2 mm: 2026-12-21).
     t_c = seen["cancel_sim"]
     states = [(ts, z) for _, ts, z in seen["q"]]
     z_c = next(z for ts, z in reversed(states) if ts <= t_c)  # the last state seen at the request
@@ -222,13 +222,11 @@ def test_cancel_mid_descent_answers_canceled_and_stops_the_arm(ros_env):
     last_moving = max(ts for ts, z in states if abs(z - final) > STILL)
     still_at = min(ts for ts, _z in states if ts > last_moving)  # first joint state at rest
     print(f"cancel: the torso stopped descending {1000 * (stopped_at - t_c):.0f} ms and was at rest "
-          f"{1000 * (still_at - t_c):.0f} ms of sim time after the request (moved back {1000 * (final - lowest):.2f} mm)")
+          f"{1000 * (still_at - t_c):.0f} ms of sim time after the request (moved back {1000 * (final - lowest):.3f} mm)")
     assert stopped_at - t_c < 0.05, stopped_at - t_c
-    # the skill's newest joint state can lag this client's by up to two states on the loaded CI host
-    # (2026-12-20: stopped after 20 ms, back 0.30 mm at 15 mm/s, 0.30 mm above z_c): moving back up is
-    # the safe direction; going on down is what the 50 ms bound above refuses
-    assert final <= z_c + speed * 0.021 + STILL, (final - z_c, speed)  # back no higher than two states before the request
-    assert still_at - t_c < 0.05 + HOLD_TIME + 0.03, still_at - t_c
+    assert final <= z_c + STILL, (final - z_c, speed)  # no higher than at the request
+    assert final - lowest < HELD_BACK, final - lowest  # held where it stopped, not moved back up
+    assert still_at - t_c < 0.05 + SETTLE, still_at - t_c
     assert not judge(node)["on_table"]  # cancelled in the air: still held
 
 
@@ -313,10 +311,10 @@ def test_sigterm_mid_motion_with_stale_joints_sends_a_hold_and_exits_0(ros_env):
         spin_for(node, 0.5)
         node.destroy_subscription(sub)
         assert code == 0, skill.stdout.read()
-        # a one-point hold after the motion began: from the signal, or (on a loaded machine) from the
-        # dropout check that stopped the arm first when a stream arrived late
+        # a hold (a trajectory without points) after the motion began: from the signal, or (on a
+        # loaded machine) from the dropout check that stopped the arm first when a stream arrived late
         t_motion = holds[0][0]
-        assert any(t > t_motion and n == 1 for t, n in holds), (t_term, holds)
+        assert any(t > t_motion and n == 0 for t, n in holds), (t_term, holds)
     finally:
         sim.send_signal(signal.SIGCONT)
         stop(skill, sim)

@@ -32,7 +32,6 @@ from place_skill.robot import MotionState
 from place_skill.robot_profile import RobotProfile
 from place_skill.ros.conversions import image_to_pad, pose_to_R, trajectory_to_msg, wrench_to_array
 
-HOLD_TIME = 0.05  # s: time_from_start of a hold command's single point
 TRACKING_TOLERANCE = 0.05  # rad (m for a lift joint) between the trajectory's end and where the robot ended
 END_GRACE = 2.0  # s past a trajectory's end before it counts as not reached
 GRIPPER_OPEN_TIME = 1.0  # s the opening command takes
@@ -81,7 +80,6 @@ class RosRobot:
         self._arm_names = [names.ros_name(j) for j in self.kinematics.joint_names]
         self._finger_names = [names.ros_name(j) for j in profile.gripper.finger_joints]
         self._latest: dict[str, tuple[float, object]] = {}
-        self._last_q: np.ndarray | None = None  # latest joint positions ever received (for stop())
         self._lock = threading.Lock()
         self.rejected: str | None = None  # why the last pad image was refused (for diagnostics)
         self.rejected_at: float | None = None
@@ -130,8 +128,6 @@ class RosRobot:
                 return
         with self._lock:
             self._latest[key] = (t, msg)
-            if key == "joints" and (q := _positions(msg, self._arm_names)) is not None:
-                self._last_q = q
 
     def _fresh(self, key: str):
         with self._lock:
@@ -192,25 +188,20 @@ class RosRobot:
         return self._state, self._why
 
     def stop(self) -> bool:
-        """Replace any running trajectory by a hold at the latest known joint positions. Returns
-        whether a hold was commanded (False only before the first joint state ever arrived)."""
-        with self._lock:
-            q = None if self._last_q is None else self._last_q.copy()
-        if q is not None:
-            msg = JointTrajectory()
-            msg.joint_names = list(self._arm_names)
-            pt = JointTrajectoryPoint()
-            pt.positions = [float(v) for v in q]
-            pt.velocities = [0.0] * len(q)
-            pt.time_from_start.nanosec = int(HOLD_TIME * 1e9)
-            msg.points.append(pt)
-            self._arm_pub.publish(msg)
-        else:
-            self.node.get_logger().error("stop: no joint state ever received, no hold position to command")
+        """Replace any running trajectory by a hold where the controller is now: an empty
+        JointTrajectory on the arm's command topic (the joint-trajectory controller's topic
+        convention: no points = cancel and hold the current position). The controller holds
+        its own current position, not this node's newest joint state, which can lag by a few
+        states on a loaded host (a hold there moved the arm back up by what it had travelled
+        since, measured 1.2 mm in CI). Returns True (the command is sent in every case, also
+        before any joint state arrived)."""
+        msg = JointTrajectory()
+        msg.joint_names = list(self._arm_names)
+        self._arm_pub.publish(msg)
         if self._state is MotionState.RUNNING:
             self._state, self._why = MotionState.STOPPED, "stopped"
         self._traj = None
-        return q is not None
+        return True
 
     def _gripper(self, target: float, duration: float) -> None:
         msg = JointTrajectory()
