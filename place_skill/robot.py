@@ -75,7 +75,11 @@ class Robot(Protocol):
     def gripper_opening(self) -> float | None:
         """m between the fingers' closed stops (the sum of the finger joints), None if unknown."""
 
-    # Optional (looked up with getattr; a robot without it skips the release's loose-grip test):
+    # Optional (looked up with getattr):
+    # stops_late: bool  # True if stop() is a command that reaches the controller some joint states
+    #     later (over ROS); the release then judges the support only once G stands still. Absent:
+    #     stop() has taken effect when it returns (the in-process simulator).
+    # A robot without loosen_grip skips the release's loose-grip test:
     # def loosen_grip(self, force: float) -> bool:
     #     """Keep the fingers where they are but squeeze with only ``force`` N; False if this
     #     gripper takes no force command (then nothing changed). ``close_gripper`` restores the grasp."""

@@ -26,7 +26,7 @@ def line_image(theta: float, width: float = 0.6, level: float = 0.5) -> np.ndarr
 
 class FakeRobot:
     """``contact_height``: TCP height (m) at which the object meets the table (None: never);
-    below it the table pushes back with TABLE_STIFFNESS, the wrist's load drops and the pads'
+    below it the table pushes back with ``table_stiffness``, the wrist's load drops and the pads'
     pattern grows. ``tilt`` (rad): the object touches with an edge ``edge_depth`` below G and lies flat only
     once G has turned by that much about the contact (0: it lands flat; then any turn moves the
     table's reaction 15 mm towards the side going down). ``face_force`` (N) is added to the table
@@ -43,7 +43,8 @@ class FakeRobot:
 
     def __init__(self, q=Q_PLACE, theta: float = 0.4, contact_height: float | None = None, tilt: float = 0.0, seed: int = 0,
                  face_force: float = 0.0, face_shift: float = 0.015, tilt_sense: int = 0,
-                 force_noise: float = 0.01, edge_depth: float = EDGE_DEPTH):
+                 force_noise: float = 0.01, edge_depth: float = EDGE_DEPTH, table_stiffness: float = TABLE_STIFFNESS,
+                 stop_lag: float = 0.0):
         if FakeRobot._model is None:
             from place_skill.robot_profile import load_robot_profile
 
@@ -62,6 +63,10 @@ class FakeRobot:
         self._friction = np.zeros(2)  # the table's friction on a sliding edge per N of normal force (W x, y)
         self.force_noise = force_noise  # N (sigma); the torque's is 1e-4 N m
         self.edge_depth = edge_depth  # m the object's lowest point lies below G when it first touches
+        self.table_stiffness = table_stiffness  # N/m
+        self.stop_lag = stop_lag  # s a stop takes to reach the controller (over ROS: a few joint states)
+        self.stops_late = stop_lag > 0.0  # the Robot protocol's optional flag
+        self._stop_at = None  # while a stop is on its way: when it arrives (the trajectory runs on until then)
         self._R_contact = None
         self.image = None  # override the tactile image
         self.tactile_on = True
@@ -91,7 +96,7 @@ class FakeRobot:
         if self.contact_height is None:
             return 0.0
         T = self.kinematics.tcp_pose(self.q)
-        f = max(0.0, (self.contact_height - self.edge_depth - self._edge(T)[2]) * TABLE_STIFFNESS)
+        f = max(0.0, (self.contact_height - self.edge_depth - self._edge(T)[2]) * self.table_stiffness)
         f = f + self.face_force if f > 0.0 and self._face_down(T)[0] else f
         return f + self._hand_force(T)[0]
 
@@ -113,7 +118,7 @@ class FakeRobot:
         table = self.contact_height - self.edge_depth
         self.hand_low = min(self.hand_low, low - table)
         W = pts @ T[:3, :3].T + T[:3, 3]
-        return max(0.0, (table - low) * TABLE_STIFFNESS), W[np.argmin(W[:, 2])]
+        return max(0.0, (table - low) * self.table_stiffness), W[np.argmin(W[:, 2])]
 
     def _face_down(self, T) -> tuple[bool, np.ndarray | None]:
         """(has G turned about the contact by more than the tilt, i.e. the face lies flat; the turn's axis)."""
@@ -168,17 +173,22 @@ class FakeRobot:
         return self.mocap_value
 
     def execute(self, traj):
-        self.traj, self.t0, self.state = traj, self.t, MotionState.RUNNING
+        self.traj, self.t0, self.state, self._stop_at = traj, self.t, MotionState.RUNNING, None
         self.executed.append(traj)
 
     def motion_state(self):
         return self.state, ""
 
     def stop(self):
+        """Reported STOPPED at once; the arm stops ``stop_lag`` s later (the trajectory runs on)."""
         self.stops += 1
-        if self.state is MotionState.RUNNING:
+        running = self.state is MotionState.RUNNING
+        if running:
             self.state = MotionState.STOPPED
-        self.traj = None
+        if running and self.stop_lag > 0.0 and self.traj is not None:
+            self._stop_at = self.t + self.stop_lag
+        else:
+            self.traj = None
 
     def open_gripper(self):
         self.opened_at = self.t
@@ -198,14 +208,18 @@ class FakeRobot:
     # test driver
     def advance(self, dt: float):
         self.t += dt
-        if self.traj is not None and self.state is MotionState.RUNNING:
+        if self._stop_at is not None and self.t > self._stop_at:
+            self.traj, self._stop_at = None, None
+        if self.traj is not None and (self.state is MotionState.RUNNING or self._stop_at is not None):
             before = self._edge(self.kinematics.tcp_pose(self.q))
             self.q, _ = self.traj.sample(self.t - self.t0)
             slide = (self._edge(self.kinematics.tcp_pose(self.q)) - before)[:2]
             moving = self._R_contact is not None and np.linalg.norm(slide) > SLIDING * dt  # else it sticks
             self._friction = -FRICTION * slide / np.linalg.norm(slide) if moving else np.zeros(2)
             if self.t - self.t0 >= self.traj.duration:
-                self.state, self.traj = MotionState.DONE, None
+                self.traj, self._stop_at = None, None
+                if self.state is MotionState.RUNNING:
+                    self.state = MotionState.DONE
 
     def true_placing_normal(self):
         R_WG = self.kinematics.tcp_pose(self.q)[:3, :3]

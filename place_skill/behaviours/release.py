@@ -8,9 +8,10 @@ while the gripper presses it down by P.
    (opening then would let that stored force kick a light object over). G rises slowly until the
    press is gone (load at least ``-PRESS_MARGIN``; without F/T: the pads back near their
    free-air reference), at most ``unload_travel``.
-2. **Supported?** The table must carry ``support_fraction`` of W. If it does not (the unloading
-   rose too far: an arm's Cartesian motion stops later than a torso), G goes down again at the
-   unloading speed, at most ``unload_travel``, until it does or the press exceeds ``RESEAT_PRESS``;
+2. **Supported?** (Over ROS, where a stop takes effect late, once G stands still: ``_halted``.) The
+   table must carry ``support_fraction`` of W. If it does not (the unloading rose too far: an
+   arm's Cartesian motion stops later than a torso), G goes down again at the unloading speed,
+   at most ``unload_travel``, until it does or the press exceeds ``RESEAT_PRESS``;
    still not carried: ``not_supported``, the grip stays closed. Without F/T the accepted contact
    (touch that persisted while holding) counts.
 3. **Loose-grip test** (robots with ``loosen_grip`` and a known W; a contact of the wrist's press
@@ -56,11 +57,14 @@ RESEAT_PRESS = 1.0  # N of press at which going down again to re-seat the object
 STAY_TIME = 0.6  # s the open gripper must feel nothing after opening
 LEAN_FORCE = 0.3  # N
 MIN_WEIGHT = 0.15  # N: lighter loads are below the wrist's resolution; tactile evidence decides
-TACTILE_STAGES = ("unloading", "checking", "retouch")  # the stages that act on the pads (opening and staying watch the wrist)
+TACTILE_STAGES = ("unloading", "halting", "checking", "retouch")  # the stages that act on the pads (opening and staying watch the wrist)
 ALARM_FRAMES = 3  # frames a release alarm must hold (the object settling as the fingers let go jolts the wrist for ~1)
 LOOSE_SHARE = 0.5  # of W that the loose grip's friction can carry at most (the rest must come from the table)
 LOOSE_FRICTION = 1.0  # highest pad-object friction coefficient assumed when sizing the loose grip
 LOOSE_FRAMES = 2  # frames of the loose-grip test; a falling object shows in both, a standing one in neither (measured)
+HALT_WINDOW = 0.03  # s: after a stop, G's height must stay within HALT_MOTION over this long before the support is judged
+HALT_MOTION = 1e-5  # m: "not moving" over HALT_WINDOW (the unloading rises 6e-5 m in it)
+HALT_MAX = 0.5  # s: judge the support after this long even if G still creeps
 
 
 class ReleaseAndRetract(Retouch, PhaseBehaviour):
@@ -115,7 +119,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         return q, tactile, self.load(wrench, q)
 
     def _step(self) -> Status:
-        """The release's stage machine (unloading, reseating, checking, loosening, opening, staying, retouch,
+        """The release's stage machine (unloading, reseating, halting, checking, loosening, opening, staying, retouch,
         reopening, leaving, retracting), one stage after the other. (Long: the stages read top-down.)"""
         got = self._read()
         if isinstance(got, Status):
@@ -126,6 +130,9 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
             return Status.RUNNING
         if self._stage == "reseating" and not self._stop_when(self._not_supported(f) is None or f < -RESEAT_PRESS):
             self.feedback_message = "re-seating the object on the table"
+            return Status.RUNNING
+        if self._stage == "halting" and not self._halted(q):
+            self.feedback_message = "waiting for the arm to stand still"
             return Status.RUNNING
         if self._stage == "checking":
             if (why := self._not_supported(f)) is not None:
@@ -243,13 +250,44 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
 
     def _stop_when(self, done: bool) -> bool:
         """During a slow move of the unloading or re-seating: once ``done`` (or the move ended),
-        stop and go on to the support check; True then."""
+        stop and go on to the support check, on a robot that ``stops_late`` once G stands still
+        (``_halted``); True then."""
         if not done and self.robot.motion_state()[0] is MotionState.RUNNING:
             return False
         self.robot.stop()
         self._moving = False
-        self._stage = "checking"
+        if getattr(self.robot, "stops_late", False):
+            self._stage, self._halt = "halting", (self.robot.now(), [])
+        else:  # the stop has taken effect: judge on this frame
+            self._stage = "checking"
         return True
+
+    def _halted(self, q) -> bool:
+        """Has G's height stayed within HALT_MOTION over HALT_WINDOW of joint states that arrived
+        after the stop (or has HALT_MAX passed)? Then the support check runs on this frame.
+
+        A stop takes effect a few states late over ROS: the unloading rose 0.04 mm further, enough
+        to lift a 1 N object off the table (the contact is stiff: ~37 N/mm), and the check on the
+        frame of the stop had passed on the still pressed reading (measured: 4 of 6 runs of the
+        ROS test ended object_dropped while the object stood upright). Judged on the halted arm
+        the lift shows and the re-seat puts it back. Only states that arrived after the stop
+        count (a late tick sees an old state twice: no motion, yet not halted). G's height, not
+        every joint: a held wrist creeps ~1e-4 rad for 0.4 s without moving G up or down. Not
+        in the in-process simulator, whose stop is immediate: there the hold's 3 um sag presses
+        fingertips standing on the table 0.46 N harder within one frame, and the loose-grip
+        test, measured against the stop frame's load, then misses a hanging lipstick
+        (docs/design.md 24)."""
+        now = self.robot.now()
+        t_stop, samples = self._halt
+        arrived = now - (self.robot.age("joints") or 0.0)
+        if arrived > t_stop and (not samples or arrived > samples[-1][0]):
+            samples.append((arrived, float(self.robot.kinematics.tcp_pose(q)[2, 3])))
+        recent = [z for t, z in samples if samples and t >= samples[-1][0] - HALT_WINDOW]
+        still = bool(samples) and samples[-1][0] - samples[0][0] >= HALT_WINDOW - 1e-9 and max(recent) - min(recent) <= HALT_MOTION
+        if still or now - t_stop >= HALT_MAX:
+            self._stage = "checking"
+            return True
+        return False
 
     def _reseat(self, q) -> Status:
         """Start going down again by at most ``unload_travel`` at the unloading speed."""

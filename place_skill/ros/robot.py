@@ -76,6 +76,7 @@ class RosRobot:
         self.pad_layout = layout or profile.sensor.layout
         self.max_age = max_age
         self.has_wrench = bool(self.topics.wrench)
+        self.stops_late = True  # stop() is a message: the controller stops some joint states later
         names = profile.ros
         self._arm_names = [names.ros_name(j) for j in self.kinematics.joint_names]
         self._finger_names = [names.ros_name(j) for j in profile.gripper.finger_joints]
