@@ -226,11 +226,14 @@ class FakeRobot:
         return R_WG @ np.array([-np.sin(self.theta), 0, -np.cos(self.theta)])
 
 
-def tick_until_done(root, robot: FakeRobot, dt: float = 0.01, max_ticks: int = 6000):
+def tick_until_done(root, robot: FakeRobot, dt: float = 0.01, max_ticks: int = 6000, on_tick=None):
+    """Tick until SUCCESS or FAILURE; ``on_tick(root)`` runs after every tick."""
     from py_trees.common import Status
 
     for _ in range(max_ticks):
         root.tick_once()
+        if on_tick is not None:
+            on_tick(root)
         if root.status in (Status.SUCCESS, Status.FAILURE):
             return root.status
         robot.advance(dt)

@@ -361,34 +361,26 @@ def test_release_only_when_the_table_carries_the_object():
     assert error().phase == "release" and robot.opened_at is None and not result().success
 
 
-def test_a_late_stop_that_lifts_the_object_is_seen_before_the_gripper_opens(monkeypatch):
+def test_a_late_stop_that_lifts_the_object_is_seen_before_the_gripper_opens():
     """Over ROS a stop reaches the controller a few states late. On a stiff table (37 N/mm, as in
     pybullet) the unloading then rises far enough to lift the object off again: the support is
     judged only once the arm stands still, so the lift shows, the object is re-seated and placed.
-    Judged at once (HALT_WINDOW 0: the check on the frame of the stop, before any motion) the
-    stop-frame reading says supported, the gripper opens on a lifted object and the wrist takes
-    its weight back (object_dropped)."""
-    from place_skill.behaviours import release
+    Judged at once (a robot that does not say it ``stops_late``: the check on the frame of the
+    stop, before the late stop's motion) the stop-frame reading says supported, the gripper opens
+    on a lifted object and the wrist takes its weight back (object_dropped)."""
 
-    def run():
+    def run(stops_late: bool):
         robot = FakeRobot(contact_height=CONTACT, table_stiffness=37000.0, stop_lag=0.04)
+        robot.stops_late = stops_late
         root = build(robot, verify_contact=False)
         messages = set()
-        for _ in range(6000):
-            root.tick_once()
-            tip = root.tip()
-            messages.add(tip.feedback_message if tip is not None else "")
-            if root.status in (Status.SUCCESS, Status.FAILURE):
-                break
-            robot.advance(0.01)
-        return root.status, messages
+        status = tick_until_done(root, robot, on_tick=lambda r: messages.add(r.tip().feedback_message if r.tip() else ""))
+        return status, messages
 
-    status, messages = run()
+    status, messages = run(stops_late=True)
     assert status is Status.SUCCESS and result().success, error()
     assert "re-seating the object on the table" in messages and "waiting for the arm to stand still" in messages
-    monkeypatch.setattr(release, "HALT_WINDOW", 0.0)
-    monkeypatch.setattr(release, "HALT_MAX", 0.0)
-    status, _ = run()
+    status, _ = run(stops_late=False)
     assert status is Status.FAILURE and error().code.value == "object_dropped", error()
 
 

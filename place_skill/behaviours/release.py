@@ -282,8 +282,11 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         arrived = now - (self.robot.age("joints") or 0.0)
         if arrived > t_stop and (not samples or arrived > samples[-1][0]):
             samples.append((arrived, float(self.robot.kinematics.tcp_pose(q)[2, 3])))
-        recent = [z for t, z in samples if samples and t >= samples[-1][0] - HALT_WINDOW]
-        still = bool(samples) and samples[-1][0] - samples[0][0] >= HALT_WINDOW - 1e-9 and max(recent) - min(recent) <= HALT_MOTION
+        still = False
+        if samples:
+            last = samples[-1][0]
+            recent = [z for t, z in samples if t >= last - HALT_WINDOW]
+            still = last - samples[0][0] >= HALT_WINDOW - 1e-9 and max(recent) - min(recent) <= HALT_MOTION
         if still or now - t_stop >= HALT_MAX:
             self._stage = "checking"
             return True

@@ -188,21 +188,19 @@ class RosRobot:
                     self._why = "controller did not reach the trajectory's end" if q is not None else "no joint states"
         return self._state, self._why
 
-    def stop(self) -> bool:
+    def stop(self) -> None:
         """Replace any running trajectory by a hold where the controller is now: an empty
         JointTrajectory on the arm's command topic (the joint-trajectory controller's topic
         convention: no points = cancel and hold the current position). The controller holds
         its own current position, not this node's newest joint state, which can lag by a few
         states on a loaded host (a hold there moved the arm back up by what it had travelled
-        since, measured 1.2 mm in CI). Returns True (the command is sent in every case, also
-        before any joint state arrived)."""
+        since, measured 1.2 mm in CI). Sent in every case, also before any joint state arrived."""
         msg = JointTrajectory()
         msg.joint_names = list(self._arm_names)
         self._arm_pub.publish(msg)
         if self._state is MotionState.RUNNING:
             self._state, self._why = MotionState.STOPPED, "stopped"
         self._traj = None
-        return True
 
     def _gripper(self, target: float, duration: float) -> None:
         msg = JointTrajectory()
