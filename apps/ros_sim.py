@@ -12,7 +12,8 @@ gripper target above the fingers' position opens, below closes with the grasp fo
 
 Services: ``~/handover`` (Trigger): a new hand-over with the parameters ``object``, ``seed``,
 ``theta_deg``, ``arm_pose``; ``~/judge`` (Trigger): the physics verdict as JSON (success = upright
-on the table, released); ``~/drop_tactile`` (SetBool): stop (true) or resume the pad images, to
+on the table, released; ``max_table_force``: the most the table carried, N, object and robot,
+sampled at the publishing rate since the hand-over); ``~/drop_tactile`` (SetBool): stop (true) or resume the pad images, to
 test a sensor failure. A run: handover -> the skill's goal -> judge -> handover -> ...
 """
 
@@ -53,7 +54,10 @@ class SimRobotNode(Node):
         super().__init__(name)
         from sim_harness.objects import load_objects
         from sim_harness.robot import PybulletRobot
+        from sim_harness.safety import table_force
         from sim_harness.world import SimWorld
+
+        self._table_force = table_force
 
         self.prm = ros_parameters.declare(self, "sim")
         self.library = load_objects(self.prm["objects_file"] or None)
@@ -82,6 +86,7 @@ class SimRobotNode(Node):
         self.create_service(Trigger, "~/judge", self._on_judge)
         self.add_on_set_parameters_callback(self._on_set)
         self.tactile_enabled = True
+        self.max_table_force = 0.0  # N since the last hand-over (judge)
         self._stopped = False
         rate = self.prm["publish_rate"]
         dt = self.world.config.time_step
@@ -131,6 +136,7 @@ class SimRobotNode(Node):
         perform_handover(self.world, HandOver(spec, poses[i], ih))
         self.robot.set_grip_force(min(spec.grip_force, self.world.profile.gripper.max_grip_force))
         self.robot.stop()
+        self.max_table_force = 0.0
         return f"{spec.name} handed over at {math.degrees(ih.theta):.1f} deg, arm pose {i}"
 
     def _on_handover(self, request, response):
@@ -147,7 +153,8 @@ class SimRobotNode(Node):
             response.success, response.message = False, json.dumps({"error": "no object"})
             return response
         v = judge(self.world)
-        response.success, response.message = bool(v.success), json.dumps(v.as_dict())
+        verdict = {**v.as_dict(), "max_table_force": round(self.max_table_force, 2)}
+        response.success, response.message = bool(v.success), json.dumps(verdict)
         return response
 
     def _on_drop(self, request, response):
@@ -185,6 +192,8 @@ class SimRobotNode(Node):
         for _ in range(self.steps):
             self.robot.control()
             self.world.step()
+        if self.world.object is not None:
+            self.max_table_force = max(self.max_table_force, self._table_force(self.world))
         t = self.world.time
         stamp = _stamp(t)
         if self.pub_clock is not None:
