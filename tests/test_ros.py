@@ -169,6 +169,8 @@ def test_action_goal_feedback_in_every_phase_and_result(ros_env):
     v = judge(node)
     assert v["upright"] and v["on_table"] and not v["touching_gripper"]
     assert v["max_table_force"] > 0.5, v  # the judge saw the table carry the ~1 N cylinder (8-30 N peaks measured)
+    handover(node)
+    assert judge(node)["max_table_force"] == 0.0  # a new hand-over, held in the air: the record starts afresh
 
 
 def test_a_bad_goal_is_aborted_with_the_parameter_named_and_nothing_moves(ros_env):
