@@ -29,28 +29,22 @@ _SETUP: dict = {}
 
 def _init(reference: str, frames: int, out: str) -> None:
     """Worker start: hold the loose grip for ``frames`` frames and log each release's loads."""
-    import pybullet as p
-
     import sim_harness.robot as sim_robot
     from place_skill.behaviours import release
-    from place_skill.errors import FailureCode
+    from sim_harness.safety import _normal_force
 
     _SETUP.update(out=out, key=None)
     if reference == "settled":
         sim_robot.PybulletRobot.stops_late = True
     decide = release.LOOSE_FRAMES
-    loosen = release.ReleaseAndRetract._loosen
+    loosen, judge = release.ReleaseAndRetract._loosen, release.ReleaseAndRetract._loose_test
 
     def logged_loosen(self):
         started = loosen(self)
         if started:
             w = self.robot.world
-
-            def force(a: int, b: int) -> float:
-                return float(sum(c[9] for c in p.getContactPoints(a, b, physicsClientId=w.cid)))
-
             self._log = dict(key=_SETUP["key"], ref=self._open_force, W=self.weight,
-                             object_table=force(w.object, w.table), robot_table=force(w.robot, w.table))
+                             object_table=_normal_force(w, w.object, w.table), robot_table=_normal_force(w, w.robot, w.table))
         return started
 
     def loose_test(self, f):
@@ -59,11 +53,8 @@ def _init(reference: str, frames: int, out: str) -> None:
             return release.Status.RUNNING
         with open(_SETUP["out"], "a") as fh:
             fh.write(json.dumps(dict(self._log, loads=list(self._loose_loads))) + "\n")
-        lost = min(self._open_force - x for x in self._loose_loads[:decide])
-        if lost > self.config.drop_fraction * self.weight:
-            return self.fail(FailureCode.NOT_SUPPORTED, f"loose grip lost {lost:.2f} N")
-        self._start_opening()
-        return None
+        loads, self._loose_loads = self._loose_loads, self._loose_loads[: decide - 1]
+        return judge(self, loads[decide - 1])  # the skill's own rule on its first LOOSE_FRAMES frames
 
     release.ReleaseAndRetract._loosen = logged_loosen
     release.ReleaseAndRetract._loose_test = loose_test
