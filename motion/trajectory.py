@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import logging
+from bisect import bisect_left
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -35,14 +37,19 @@ class JointTrajectory:
     def duration(self) -> float:
         return float(self.times[-1])
 
+    @cached_property
+    def _time_list(self) -> list[float]:
+        return self.times.tolist()
+
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(q, qd) at time t (s), linearly interpolated; clamped to the ends."""
+        times = self._time_list  # sampled before every physics step in simulation: bisect on floats
         if t <= 0.0:
             return self.positions[0].copy(), self.velocities[0].copy()
-        if t >= self.duration:
+        if t >= times[-1]:
             return self.positions[-1].copy(), np.zeros_like(self.velocities[-1])
-        i = int(np.searchsorted(self.times, t) - 1)
-        a = (t - self.times[i]) / (self.times[i + 1] - self.times[i])
+        i = bisect_left(times, t) - 1  # = np.searchsorted(times, t) - 1
+        a = (t - times[i]) / (times[i + 1] - times[i])
         q = (1 - a) * self.positions[i] + a * self.positions[i + 1]
         qd = (1 - a) * self.velocities[i] + a * self.velocities[i + 1]
         return q, qd

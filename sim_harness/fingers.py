@@ -26,7 +26,7 @@ class Fingers:
         self.world = world
         self.joints = world.finger_joints
         self.grip_force: float | None = None
-        self._open: list | None = None  # [target (2,), goal, speed, force]
+        self._open: list | None = None  # [target (2,), goal, speed, force, at the goal and commanded there]
         self._prev: tuple[float, float] | None = None
 
     def positions(self) -> np.ndarray:
@@ -50,7 +50,7 @@ class Fingers:
         target ramps from the current opening."""
         goal = self.world.profile.gripper.open if opening is None else opening
         self.grip_force = None
-        self._open = [self.positions(), float(goal), float(speed), float(force)]
+        self._open = [self.positions(), float(goal), float(speed), float(force), False]
 
     @property
     def opening(self) -> bool:
@@ -63,12 +63,15 @@ class Fingers:
             self._ramp()
 
     def _ramp(self) -> None:
-        target, goal, speed, force = self._open
+        target, goal, speed, force, held = self._open
+        if held:  # the motors keep the last command: sending the same one every step changes nothing
+            return
         step = speed * self.world.config.time_step
         target = np.minimum(goal, target + step) if np.all(target <= goal) else np.maximum(goal, target - step)
         self._open[0] = target
+        self._open[4] = bool(np.all(target == goal))
         p.setJointMotorControlArray(
-            self.world.robot, self.joints, p.POSITION_CONTROL, targetPositions=list(target), forces=[force, force],
+            self.world.robot, self.joints, p.POSITION_CONTROL, targetPositions=target.tolist(), forces=[force, force],
             positionGains=[0.2, 0.2], velocityGains=[1.0, 1.0], physicsClientId=self.world.cid,
         )
 

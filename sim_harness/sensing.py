@@ -32,6 +32,14 @@ OBJECT_RAY_GROUP = 0x8  # collision group bit of URDF objects, for the tactile r
 FT_NOISE = np.array([0.02, 0.02, 0.02, 0.001, 0.001, 0.001])  # read noise std (N, N m): a small wrist F/T sensor
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors: np.cross's products and differences in its order (bit-identical),
+    without its ~10 us of array set-up (the wrench is read every tick)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 class Sensors:
     def __init__(self, world: SimWorld, sensor: SensorProfile | str, seed: int = 0):
         self.world = world
@@ -125,13 +133,13 @@ class Sensors:
             m = w.object_spec.mass
             com = np.asarray(p.getBasePositionAndOrientation(w.object, physicsClientId=w.cid)[0])
             f = m * (w.object_acceleration() - np.array([0.0, 0.0, -9.81]))
-            tau = np.cross(com - o, f)
+            tau = _cross(com - o, f)
             for r, ft in self._forces_on(w.object, w.table):
                 f = f - ft
-                tau = tau - np.cross(r - o, ft)
+                tau = tau - _cross(r - o, ft)
             F = f
         for r, ft in self._forces_on(w.robot, w.table):  # the gripper itself on the table
-            F, tau = F - ft, tau - np.cross(r - o, ft)
+            F, tau = F - ft, tau - _cross(r - o, ft)
         return np.concatenate([R.T @ F, R.T @ tau])
 
     def _touching_gripper(self) -> bool:

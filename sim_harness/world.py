@@ -112,6 +112,8 @@ class SimWorld:
             self.joint_index[info[1].decode()] = j
             self.link_index[info[12].decode()] = j
         self.arm = [self.joint_index[n] for n in prof.joints]
+        cfg, dof = self.config, len(self.arm)
+        self._arm_gains = ([cfg.arm_max_force] * dof, [cfg.arm_position_gain] * dof, [cfg.arm_velocity_gain] * dof)
         self.finger_joints = [self.joint_index[n] for n in g.finger_joints]
         self.pads = [self.link_index[n] for n in g.pad_links]
         self.palm = self.link_index[g.palm_link]  # G = palm frame + tcp_from_palm along z (merged link)
@@ -120,7 +122,6 @@ class SimWorld:
         for link in [-1, *range(p.getNumJoints(self.robot, physicsClientId=c))]:
             if link not in gripper:
                 p.setCollisionFilterGroupMask(self.robot, link, 0, 0, physicsClientId=c)
-        cfg = self.config
         for link in self.pads:
             p.changeDynamics(self.robot, link, contactStiffness=cfg.pad_stiffness, contactDamping=cfg.pad_damping,
                              lateralFriction=cfg.pad_friction, spinningFriction=0.01, physicsClientId=c)
@@ -156,11 +157,12 @@ class SimWorld:
         self.close()
 
     def step(self, n: int = 1) -> None:
+        control, cid, body, velocities = self.fingers.control, self.cid, self.object, self._velocities
         for _ in range(n):
-            self.fingers.control()
-            p.stepSimulation(physicsClientId=self.cid)
-            if self.object is not None:
-                self._velocities.append(p.getBaseVelocity(self.object, physicsClientId=self.cid)[0])
+            control()
+            p.stepSimulation(physicsClientId=cid)
+            if body is not None:
+                velocities.append(p.getBaseVelocity(body, physicsClientId=cid)[0])
         self.time += n * self.config.time_step
 
     def object_acceleration(self) -> np.ndarray:
@@ -185,12 +187,11 @@ class SimWorld:
         """Position-control the planning joints towards q (with feed-forward velocity qd)."""
         self.arm_target = np.asarray(q, dtype=float)
         self.arm_target_vel = np.zeros(len(self.arm)) if qd is None else np.asarray(qd, dtype=float)
-        n, cfg = len(self.arm), self.config
-        p.setJointMotorControlArray(
+        forces, kp, kd = self._arm_gains
+        p.setJointMotorControlArray(  # runs before every physics step of a trajectory: lists built once
             self.robot, self.arm, p.POSITION_CONTROL,
-            targetPositions=list(self.arm_target), targetVelocities=list(self.arm_target_vel),
-            forces=[cfg.arm_max_force] * n, positionGains=[cfg.arm_position_gain] * n,
-            velocityGains=[cfg.arm_velocity_gain] * n, physicsClientId=self.cid,
+            targetPositions=self.arm_target.tolist(), targetVelocities=self.arm_target_vel.tolist(),
+            forces=forces, positionGains=kp, velocityGains=kd, physicsClientId=self.cid,
         )
 
     def arm_positions(self) -> np.ndarray:
