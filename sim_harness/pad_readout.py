@@ -100,7 +100,7 @@ class Readout:
         """forces (2, rows, columns) in N -> float32 readings in [0, 1]."""
         c = self.config
         f = np.asarray(forces, dtype=float)
-        if self._kernel is not None:
+        if self._kernel is not None and f.any():  # spreading nothing gives exactly nothing
             f = spread(f, self._kernel)
         x = self.transfer(f) * self.gain + self.offset
         if c.noise_std > 0 or c.noise_relative > 0:

@@ -134,6 +134,20 @@ def test_the_winkler_solve_equals_the_full_sort_and_carries_the_load(load):
     assert np.all(f[~np.isfinite(gap)] == 0)
 
 
+def test_the_winkler_depth_bound_holds_when_the_strided_probe_misses():
+    """Hits only on rays the strided probe skips: the bound falls back to all rays, same solve."""
+    from sim_harness.pad_contact import WINKLER_STRIDE, _depth_bound, winkler_forces
+
+    rng = np.random.default_rng(4)
+    gap = rng.uniform(-1e-3, 2e-2, 4096)
+    gap[::WINKLER_STRIDE] = np.inf
+    k = np.full(4096, 600.0)
+    f = winkler_forces(gap, k, 5.0)
+    delta = float(np.max(gap[f > 0] + f[f > 0] / k[f > 0]))
+    assert np.isfinite(_depth_bound(gap, k.__getitem__, 5.0)) and _depth_bound(gap, k.__getitem__, 5.0) >= delta
+    np.testing.assert_allclose(f, _winkler_by_full_sort(gap, k, 5.0), rtol=1e-9, atol=1e-12)
+
+
 def _first_hit(o, d, prim) -> float:
     """Entry distance of one ray into one primitive by marching (slow reference), +inf on a miss."""
     ts = np.linspace(-0.05, 0.2, 25001)
