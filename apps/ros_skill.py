@@ -15,6 +15,9 @@
   MultiThreadedExecutor was measured to starve the sensor callbacks here (696 of ~4,000 messages
   delivered in 40 s, gaps up to 2 s, on 2 cores), so it is not used.
 * Time: everything runs on the node's clock, i.e. the simulator's ``/clock`` under use_sim_time.
+* Ticks follow the pads (``place_skill/ros/pacing.py``): a timer tick runs the tree only once both
+  pads sent a new image since the previous tick, since the phases' rules count frames; without a
+  new pair for ``FRAME_WAIT`` it ticks anyway. ``diagnostics``: ``ticks``, ``ticks.repeated_pads``.
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ from place_skill.config import (
 )
 from place_skill.ports import OUTPUTS, read_result
 from place_skill.robot_profile import load_robot_profile
+from place_skill.ros.pacing import PadPacer, TickCount
 from place_skill.ros.robot import RosRobot
 from trees import create_place_by_touch
 
@@ -76,6 +80,7 @@ class PlaceSkillNode(Node):
         py_trees.trees.setup(self.root, robot=self.robot)
         self._lock = threading.RLock()
         self.running, self._run, self._t_start = False, 0, 0.0
+        self.pacer, self.tick_count = PadPacer(), TickCount()  # ticks follow the pads (place_skill/ros/pacing.py)
         self._goal, self._done_future, self._feedback_at = None, None, 0.0
         self.last_result: dict | None = None
         self._snapshot = ""
@@ -145,6 +150,8 @@ class PlaceSkillNode(Node):
                 self._writer.set(k, None)
             self._push(overrides)
             self.running, self._t_start = True, self.robot.now()
+            self.pacer.reset()
+            self.tick_count.reset()
             self._run += 1
             msg = f"placing with estimator {self._writer.get('estimator')}"
             self.get_logger().info(msg)
@@ -195,6 +202,10 @@ class PlaceSkillNode(Node):
         with self._lock:
             if not self.running:
                 return
+            received = self.robot.pad_images_received()
+            if not self.pacer.due(received, self.robot.now()):
+                return
+            self.tick_count.tick(received)
             self.root.tick_once()
             self._publish_tree()
             if self.root.status in (Status.SUCCESS, Status.FAILURE):
@@ -273,7 +284,7 @@ class PlaceSkillNode(Node):
         from apps.ros_status import diagnostics
 
         arr = diagnostics(f"{self.get_name()}: skill", self.root, self.running, self.last_result, self.robot,
-                          str(self._writer.get("estimator")))
+                          str(self._writer.get("estimator")), ticks=(self.tick_count.ticks, self.tick_count.repeated))
         arr.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(arr)
 

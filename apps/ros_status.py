@@ -1,5 +1,6 @@
 """What the skill node tells about itself: the tree snapshot on ``~/tree`` and the ``diagnostics``
-status (tree state, last failure, every stream's age, the last rejected pad image and why)."""
+status (tree state, last failure, the run's ticks and how many re-read old pad images, every
+stream's age, the last rejected pad image and why)."""
 
 from __future__ import annotations
 
@@ -20,8 +21,10 @@ def tree_snapshot(root, running: bool) -> str:
     })
 
 
-def diagnostics(name: str, root, running: bool, last_result: dict | None, robot, estimator: str) -> DiagnosticArray:
-    """One DiagnosticStatus: ERROR after a failed run, WARN while a rejected pad image is recent."""
+def diagnostics(name: str, root, running: bool, last_result: dict | None, robot, estimator: str,
+                ticks: tuple[int, int] | None = None) -> DiagnosticArray:
+    """One DiagnosticStatus: ERROR after a failed run, WARN while a rejected pad image is recent.
+    ``ticks``: (tree ticks, ticks that re-read pad images an earlier tick read) of the current or last run."""
     st = DiagnosticStatus(name=name, hardware_id="place_by_touch")
     tip = root.tip().name if root.tip() is not None else ""
     st.level, st.message = DiagnosticStatus.OK, "running" if running else "idle"
@@ -34,6 +37,8 @@ def diagnostics(name: str, root, running: bool, last_result: dict | None, robot,
         st.message = f"pad image rejected: {r.rejected}"
     st.values = [KeyValue(key="tree_status", value=root.status.name), KeyValue(key="running_behaviour", value=tip),
                  KeyValue(key="estimator", value=estimator)]
+    if ticks is not None:
+        st.values += [KeyValue(key="ticks", value=str(ticks[0])), KeyValue(key="ticks.repeated_pads", value=str(ticks[1]))]
     for key in STREAMS:
         age = r.age(key)
         st.values.append(KeyValue(key=f"age.{key}", value="never" if age is None else f"{age:.3f}"))

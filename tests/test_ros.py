@@ -324,10 +324,13 @@ def test_sigterm_mid_motion_with_stale_joints_sends_a_hold_and_exits_0(ros_env):
 
 
 def test_two_namespaced_robots_do_not_see_each_other(ros_env):
+    """Also: robot2's pads publish at half the tree's rate, and no tick reads a pad image twice."""
     node, _, _ = ros_env
     ns = "/robot2"
-    sim = start("sim", "object:=cuboid", "seed:=1", ns=ns)
-    skill = start("skill", "estimator:=mocap", "use_sim_time:=true", SLOW_DESCENT, ns=ns)
+    sim = start("sim", "object:=cuboid", "seed:=1", "publish_rate:=50.0", ns=ns)
+    skill = start("skill", "estimator:=mocap", "use_sim_time:=true", SLOW_DESCENT, "tree_rate:=100.0", ns=ns)
+    diags = []
+    sub = node.create_subscription(DiagnosticArray, f"{ns}/diagnostics", lambda m: diags.extend(m.status), 10)
     try:
         wait_for(node, f"{ns}{SKILL}/start")
         wait_for(node, f"{ns}{SIM}/handover")
@@ -346,7 +349,12 @@ def test_two_namespaced_robots_do_not_see_each_other(ros_env):
             assert status == 6 and r.failure_code in {c.value for c in FailureCode}, (r.failure_code, r.failure_message)
         after = judge(node)
         assert not after["on_table"] and abs(after["height_error"] - before["height_error"]) < 1e-3  # untouched
+        spin_for(node, 2.5)  # a diagnostics message after the run (1 s of sim time)
+        ticks = [{kv.key: kv.value for kv in d.values} for d in diags if d.name.startswith("place_by_touch_skill")]
+        last = [t for t in ticks if "ticks" in t][-1]
+        assert int(last["ticks"]) > 100 and int(last["ticks.repeated_pads"]) == 0, last  # ~50 % re-read without pacing
     finally:
+        node.destroy_subscription(sub)
         assert stop(skill, sim) == [0, 0]
 
 

@@ -81,6 +81,7 @@ class RosRobot:
         self._arm_names = [names.ros_name(j) for j in self.kinematics.joint_names]
         self._finger_names = [names.ros_name(j) for j in profile.gripper.finger_joints]
         self._latest: dict[str, tuple[float, object]] = {}
+        self._received = {"left": 0, "right": 0}  # pad images accepted so far
         self._lock = threading.Lock()
         self.rejected: str | None = None  # why the last pad image was refused (for diagnostics)
         self.rejected_at: float | None = None
@@ -129,6 +130,8 @@ class RosRobot:
                 return
         with self._lock:
             self._latest[key] = (t, msg)
+            if key in self._received:
+                self._received[key] += 1
 
     def _fresh(self, key: str):
         with self._lock:
@@ -159,6 +162,12 @@ class RosRobot:
         with self._lock:
             self.last_tactile_arrival = min(self._latest["left"][0], self._latest["right"][0])
         return out
+
+    def pad_images_received(self) -> tuple[int, int]:
+        """How many (accepted) left and right pad images have arrived since start-up: a new image
+        is one that raised its count (arrival times can repeat while the sim clock stands)."""
+        with self._lock:
+            return self._received["left"], self._received["right"]
 
     def wrench(self) -> np.ndarray | None:
         msg = self._fresh("wrench") if self.has_wrench else None
