@@ -16,8 +16,9 @@
   delivered in 40 s, gaps up to 2 s, on 2 cores), so it is not used.
 * Time: everything runs on the node's clock, i.e. the simulator's ``/clock`` under use_sim_time.
 * Ticks follow the pads (``place_skill/ros/pacing.py``): a timer tick runs the tree only once both
-  pads sent a new image since the previous tick, since the phases' rules count frames; without a
-  new pair for ``FRAME_WAIT`` it ticks anyway. ``diagnostics``: ``ticks``, ``ticks.repeated_pads``.
+  pads sent a new image since the previous tick, since the phases' rules count frames; after
+  ``FRAME_WAIT`` without a new pair it ticks at its rate again. ``diagnostics``: ``ticks``,
+  ``ticks.repeated_pads``.
 """
 
 from __future__ import annotations

@@ -32,10 +32,25 @@ def test_the_tick_count_sees_re_reads_of_an_unpaced_tree():
     assert (c.ticks, c.repeated) == (400, 300)
 
 
-def test_without_new_images_the_tree_still_ticks_every_frame_wait_and_counts_it():
+def test_after_frame_wait_without_new_images_the_tree_ticks_at_its_rate_and_counts_it():
     c = _run(PadPacer(), timer_rate=100.0, pad_rate=100.0, seconds=1.0, pads=(True, False))  # the right pad is silent
-    assert c.ticks == pytest.approx(1.0 / FRAME_WAIT, abs=2)  # the phases still see the stale stream
+    silent = round(FRAME_WAIT * 100.0)  # timer ticks held back once, after the first
+    assert abs(c.ticks - (100 - silent)) <= 1  # then every tick: the phases see the stale stream at the tree's rate
     assert c.repeated == c.ticks - 1  # every tick after the first re-read the right pad's old image
+
+
+def test_a_new_pair_after_a_silence_paces_the_tree_again():
+    p, c, repeated_at = PadPacer(), TickCount(), []
+    for k in range(100):  # 100 Hz timer; pads at 100 Hz, silent after 0.2 s until 0.5 s
+        now = k / 100.0
+        n = min(k, 20) + 1 if k < 50 else k - 28
+        if p.due((n, n), now):
+            before = c.repeated
+            c.tick((n, n))
+            if c.repeated > before:
+                repeated_at.append(now)
+    assert repeated_at and min(repeated_at) >= 0.2 + FRAME_WAIT - 0.011 and max(repeated_at) < 0.5
+    assert len(repeated_at) >= 0.3 * 100 - FRAME_WAIT * 100 - 2  # every silent tick after the wait
 
 
 def test_a_new_run_ticks_at_once():
@@ -44,6 +59,7 @@ def test_a_new_run_ticks_at_once():
     p.reset()
     assert p.due((5, 5), 0.011)
     assert p.due((5, 5), 0.0)  # a clock that went back ticks rather than waits
+    assert not p.due((5, 5), 0.01)
 
 
 def test_the_wait_must_be_positive():

@@ -5,14 +5,15 @@ contact, the loose-grip test's first frames), so one message read by two ticks w
 measured over ROS with the tree and the pads both at 100 Hz, 6.2 % of the ticks re-read the
 previous tick's images (docs/ros.md). A tick therefore runs only once *both* pads sent an image
 since the previous one; a tree faster than the pads ticks at the pads' rate. When no new pair
-comes for ``wait`` seconds the tree ticks anyway on what it has, so that a stale or missing
-stream is still noticed and answered by the phases (their own age limits and ``sensor_wait``).
+has come for ``wait`` seconds the tree ticks on every timer tick again, on what it has, until a
+new pair comes: a stale or missing stream is then noticed and answered by the phases (their own
+age limits and ``sensor_wait``), and the wrist's force limit is watched at the tree's rate.
 :class:`TickCount` counts, independently of the pacer, the ticks that re-read images.
 """
 
 from __future__ import annotations
 
-FRAME_WAIT = 0.05  # s without a new pair of pad images after which the tree ticks on the old one
+FRAME_WAIT = 0.05  # s without a new pair of pad images after which the tree ticks on old ones
 
 
 class PadPacer:
@@ -27,16 +28,18 @@ class PadPacer:
     def reset(self) -> None:
         """A new run: its first tick is due whatever the pads did."""
         self._last: tuple[int, int] | None = None
-        self._at = 0.0
+        self._fresh_at = 0.0  # when the last tick on a new pair ran
 
     def due(self, received: tuple[int, int], now: float) -> bool:
         """True if the tree should tick now. ``received``: images accepted so far (left, right);
         ``now``: the node's clock (s)."""
         last = self._last
         fresh = last is None or (received[0] > last[0] and received[1] > last[1])
-        if not fresh and 0.0 <= now - self._at < self.wait:  # (a clock that went back: tick)
+        if not fresh and 0.0 <= now - self._fresh_at < self.wait:
             return False
-        self._last, self._at = (int(received[0]), int(received[1])), now
+        self._last = (int(received[0]), int(received[1]))
+        if fresh or now < self._fresh_at:  # (a clock that went back: tick, and wait from now)
+            self._fresh_at = now
         return True
 
 
