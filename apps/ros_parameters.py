@@ -75,6 +75,8 @@ def _skill_params() -> list[Param]:
         Param("robot", "tiago", "string", "robot profile: a built-in name (tiago, panda) or a YAML file"),
         Param("sensor", "", "string", "sensor profile of the pads ('' = the robot profile's)"),
         Param("tree_rate", 100.0, "double", "tree tick rate (Hz)", 5.0, 1000.0),
+        Param("tick_on_new_pads", False, "bool",
+              "tick only once both pads sent a new image (no pad image judged twice; raised table-force peaks at equal rates, docs/ros.md)"),
         Param("sensor_max_age", 0.1, "double", "a message older than this (s, robot clock) counts as missing", 0.01, 5.0),
         Param("sensor_wait", d.sensor_wait, "double", "a phase waits this long (s) for fresh data before sensor_dropout", *RANGES["sensor_wait"][:2]),
         Param("tactile_only_contact", d.tactile_only_contact, "bool",

@@ -15,10 +15,10 @@
   MultiThreadedExecutor was measured to starve the sensor callbacks here (696 of ~4,000 messages
   delivered in 40 s, gaps up to 2 s, on 2 cores), so it is not used.
 * Time: everything runs on the node's clock, i.e. the simulator's ``/clock`` under use_sim_time.
-* Ticks follow the pads (``place_skill/ros/pacing.py``): a timer tick runs the tree only once both
-  pads sent a new image since the previous tick, since the phases' rules count frames; after
-  ``FRAME_WAIT`` without a new pair it ticks at its rate again. ``diagnostics``: ``ticks``,
-  ``ticks.repeated_pads``.
+* With ``tick_on_new_pads`` (off by default) ticks follow the pads (``place_skill/ros/pacing.py``):
+  a timer tick runs the tree only once both pads sent a new image since the previous tick, since
+  the phases' rules count frames; after ``FRAME_WAIT`` without a new pair it ticks at its rate
+  again. ``diagnostics`` counts the run's ``ticks`` and ``ticks.repeated_pads`` either way.
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ class PlaceSkillNode(Node):
         py_trees.trees.setup(self.root, robot=self.robot)
         self._lock = threading.RLock()
         self.running, self._run, self._t_start = False, 0, 0.0
-        self.pacer, self.tick_count = PadPacer(), TickCount()  # ticks follow the pads (place_skill/ros/pacing.py)
+        self.pacer, self.tick_count = PadPacer(), TickCount()  # tick_on_new_pads (place_skill/ros/pacing.py)
         self._goal, self._done_future, self._feedback_at = None, None, 0.0
         self.last_result: dict | None = None
         self._snapshot = ""
@@ -204,7 +204,7 @@ class PlaceSkillNode(Node):
             if not self.running:
                 return
             received = self.robot.pad_images_received()
-            if not self.pacer.due(received, self.robot.now()):
+            if self.prm["tick_on_new_pads"] and not self.pacer.due(received, self.robot.now()):
                 return
             self.tick_count.tick(received)
             self.root.tick_once()

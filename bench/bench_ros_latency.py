@@ -79,7 +79,10 @@ def main(runs: int = 30) -> None:
     lat = np.array(lat) * 1e3
     print(f"tactile arrival -> estimate on the blackboard over {runs} runs: median {np.median(lat):.2f} ms  "
           f"p95 {np.percentile(lat, 95):.2f} ms  max {lat.max():.2f} ms (tree at 100 Hz, sensors at 500 Hz); {failed} runs without an estimate")
-    ex.shutdown()
+    ex.shutdown()  # stop the spinning thread before the nodes and the context go (a callback
+    th.join(timeout=5.0)  # still running at rclpy.shutdown printed a thread traceback, 1 run in ~5)
+    pub_node.destroy_node()
+    skill.destroy_node()
     rclpy.shutdown()
 
 

@@ -324,11 +324,12 @@ def test_sigterm_mid_motion_with_stale_joints_sends_a_hold_and_exits_0(ros_env):
 
 
 def test_two_namespaced_robots_do_not_see_each_other(ros_env):
-    """Also: robot2's pads publish at half the tree's rate, and no tick reads a pad image twice."""
+    """Also: robot2's pads publish at half the tree's rate, and with tick_on_new_pads no tick reads
+    a pad image twice."""
     node, _, _ = ros_env
     ns = "/robot2"
     sim = start("sim", "object:=cuboid", "seed:=1", "publish_rate:=50.0", ns=ns)
-    skill = start("skill", "estimator:=mocap", "use_sim_time:=true", SLOW_DESCENT, "tree_rate:=100.0", ns=ns)
+    skill = start("skill", "estimator:=mocap", "use_sim_time:=true", SLOW_DESCENT, "tree_rate:=100.0", "tick_on_new_pads:=true", ns=ns)
     diags = []
     sub = node.create_subscription(DiagnosticArray, f"{ns}/diagnostics", lambda m: diags.extend(m.status), 10)
     try:
