@@ -1,4 +1,5 @@
-"""When the ROS skill node's timer tick runs the tree: on a new pair of pad images.
+"""When the ROS skill node's timer tick runs the tree with ``tick_on_new_pads`` (opt-in, off by
+default: docs/ros.md says what it costs): on a new pair of pad images.
 
 The phases' rules count frames (a pad dip held for two frames, five frames of agreement at a
 contact, the loose-grip test's first frames), so one message read by two ticks would count twice:
