@@ -22,7 +22,7 @@ def tree_snapshot(root, running: bool) -> str:
 
 
 def diagnostics(name: str, root, running: bool, last_result: dict | None, robot, estimator: str,
-                ticks: tuple[int, int] | None = None) -> DiagnosticArray:
+                ticks: tuple[int, int]) -> DiagnosticArray:
     """One DiagnosticStatus: ERROR after a failed run, WARN while a rejected pad image is recent.
     ``ticks``: (tree ticks, ticks that re-read pad images an earlier tick read) of the current or last run."""
     st = DiagnosticStatus(name=name, hardware_id="place_by_touch")
@@ -36,9 +36,8 @@ def diagnostics(name: str, root, running: bool, last_result: dict | None, robot,
         st.level = max(st.level, DiagnosticStatus.WARN)
         st.message = f"pad image rejected: {r.rejected}"
     st.values = [KeyValue(key="tree_status", value=root.status.name), KeyValue(key="running_behaviour", value=tip),
-                 KeyValue(key="estimator", value=estimator)]
-    if ticks is not None:
-        st.values += [KeyValue(key="ticks", value=str(ticks[0])), KeyValue(key="ticks.repeated_pads", value=str(ticks[1]))]
+                 KeyValue(key="estimator", value=estimator), KeyValue(key="ticks", value=str(ticks[0])),
+                 KeyValue(key="ticks.repeated_pads", value=str(ticks[1]))]
     for key in STREAMS:
         age = r.age(key)
         st.values.append(KeyValue(key=f"age.{key}", value="never" if age is None else f"{age:.3f}"))
