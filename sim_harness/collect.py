@@ -6,7 +6,9 @@ every hand-over draws its own pad sensor around the profile's calibrated values 
 randomisation; the ranges are the profile's ``randomisation`` section, each draw is kept in the
 dataset's metadata). With ``vary_shapes`` = f > 0 a share f of the groups holds a variant of its
 primitive instead (random size, mass, friction and material: ``sim_harness/shape_variation.py``),
-also kept in the metadata. Worker processes keep one pybullet world per (robot, sensor).
+also kept in the metadata. Every group gets a fresh pybullet world (docs/design.md 6): a world
+kept across groups carried contact state from one group into the next, so the same seed gave
+different samples with other workers, another scheduling or an earlier collection in the process.
 """
 
 from __future__ import annotations
@@ -17,16 +19,6 @@ from dataclasses import asdict
 import numpy as np
 
 PER_POSE = 10
-_WORLDS: dict = {}
-
-
-def _world(robot: str, sensor: str):
-    key = (robot, sensor)
-    if key not in _WORLDS:
-        from sim_harness.world import SimWorld
-
-        _WORLDS[key] = SimWorld(seed=0, robot=robot, sensor=sensor)
-    return _WORLDS[key]
 
 
 def _group_seed(seed: int, obj_index: int, group: int) -> np.random.SeedSequence:
@@ -34,7 +26,19 @@ def _group_seed(seed: int, obj_index: int, group: int) -> np.random.SeedSequence
 
 
 def collect_group(args: tuple) -> tuple[list[dict], int]:
-    """Samples of one (object, arm pose) group; returns (samples, failed grasp attempts)."""
+    """Samples of one (object, arm pose) group, in a world of its own; returns (samples, failed
+    grasp attempts)."""
+    from sim_harness.world import SimWorld
+
+    robot, sensor = args[6], args[7]
+    world = SimWorld(seed=0, robot=robot, sensor=sensor)
+    try:
+        return _group_samples(world, args)
+    finally:
+        world.close()
+
+
+def _group_samples(world, args: tuple) -> tuple[list[dict], int]:
     from sim_harness.objects import load_objects
     from sim_harness.pad_model import PadSensor, randomised_params
     from sim_harness.scenario import (
@@ -51,7 +55,6 @@ def collect_group(args: tuple) -> tuple[list[dict], int]:
 
     obj_name, obj_index, group, n, seed, objects_file, robot, sensor, randomise, vary_shapes = args
     spec = load_objects(objects_file)[obj_name]
-    world = _world(robot, sensor)
     prof = world.sensors.pad.profile
     rng = np.random.default_rng(_group_seed(seed, obj_index, group))
     world.rng = np.random.default_rng(rng.integers(2**31))

@@ -68,6 +68,18 @@ def test_local_pool_and_ray_give_the_evaluation_of_one_process(tmp_path, ray_loc
     assert len(one) == 4 and one == _rows(tmp_path / "pool" / "trials.csv") == _rows(tmp_path / "ray" / "trials.csv")
 
 
+
+def test_local_pool_and_ray_collect_the_same_samples(ray_local):
+    import numpy as np
+
+    from sim_harness.collect import collect
+
+    runs = [collect(["cylinder", "cuboid"], 12, backend=b, seed=5, progress=False)
+            for b in (LocalBackend(1), LocalBackend(2), ray_local)]
+    for other in runs[1:]:
+        for k in ("tactile", "wrench", "R_GO", "q"):
+            np.testing.assert_array_equal(other[k], runs[0][k], err_msg=k)
+
 def test_a_killed_ray_worker_is_retried_and_a_dead_task_reported(tmp_path, ray_local):
     tasks = [(i, str(tmp_path / f"r{i}") if i == 1 else None) for i in range(3)]
     assert dict(ray_local.map_unordered(square_or_die, tasks)) == {0: 0, 1: 1, 2: 4}

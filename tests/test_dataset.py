@@ -58,6 +58,17 @@ def test_bad_dataset_files(tmp_path):
         load_dataset(partial)
 
 
+
+def test_collect_gives_the_same_samples_whatever_ran_before_and_on_any_worker_count(small):
+    # a world kept across groups carried contact state into the next group: the same seed then
+    # gave other pad images after an earlier collection in the process, or with more workers
+    collect(["cuboid"], 3, backend=LocalBackend(1), seed=2, progress=False)
+    again = collect(["cylinder", "cuboid"], 12, backend=LocalBackend(1), seed=7, progress=False)
+    pooled = collect(["cylinder", "cuboid"], 12, backend=LocalBackend(2), seed=7, progress=False)
+    for other in (again, pooled):
+        for k in ("tactile", "wrench", "R_WG", "R_GO", "q", "theta"):
+            np.testing.assert_array_equal(other[k], small[k], err_msg=k)
+
 def test_collect_cli_prints_one_json_object(tmp_path):
     out = tmp_path / "c.npz"
     r = subprocess.run(
