@@ -15,8 +15,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from sim_harness.world import SimWorld
 
 PER_POSE = 10
 
@@ -30,7 +34,7 @@ def collect_group(args: tuple) -> tuple[list[dict], int]:
     grasp attempts)."""
     from sim_harness.world import SimWorld
 
-    robot, sensor = args[6], args[7]
+    robot, sensor = args[6], args[7]  # the order of plan_tasks
     world = SimWorld(seed=0, robot=robot, sensor=sensor)
     try:
         return _group_samples(world, args)
@@ -38,7 +42,7 @@ def collect_group(args: tuple) -> tuple[list[dict], int]:
         world.close()
 
 
-def _group_samples(world, args: tuple) -> tuple[list[dict], int]:
+def _group_samples(world: SimWorld, args: tuple) -> tuple[list[dict], int]:
     from sim_harness.objects import load_objects
     from sim_harness.pad_model import PadSensor, randomised_params
     from sim_harness.scenario import (
