@@ -26,16 +26,28 @@ from trees import create_place_by_touch  # noqa: E402
 
 
 class CheapRobot(FakeRobot):
-    """Pre-computed tactile frames (two, alternating: identical frames would be a frozen stream),
-    so a tick measures the tree, not image synthesis."""
+    """Pre-computed tactile frames and wrenches (two each, alternating: identical frames would be a
+    frozen stream), so a tick measures the tree, not the fake's image and wrench synthesis (a real
+    robot's or the simulator's reading is a buffered message). The descent keeps the hand's
+    orientation, so the free-air wrench in G does not change."""
 
     def __init__(self):
         super().__init__(contact_height=None)
         self._imgs, self._k = (super().tactile(), super().tactile()), 0
+        self._wrenches = None
 
     def tactile(self):
         self._k ^= 1
         return self._imgs[self._k]
+
+    def wrench(self):
+        if self._wrenches is None:  # made on first use, at the placing pose
+            return super().wrench()
+        return self._wrenches[self._k]
+
+    def freeze_wrench(self) -> None:
+        """From now on, alternate two wrenches read at the current pose."""
+        self._wrenches = (super().wrench(), super().wrench())
 
 
 def tick_overhead() -> None:
@@ -49,12 +61,14 @@ def tick_overhead() -> None:
         root.tick_once()
         robot.advance(0.01)
     assert root.status.name == "RUNNING" and root.tip().name == "LowerUntilContact", root.tip().name
+    robot.freeze_wrench()
     ts = []
     for _ in range(2000):
         t = time.perf_counter()
         root.tick_once()
         ts.append(time.perf_counter() - t)
         robot.t += 0.0001
+    assert root.status.name == "RUNNING" and root.tip().name == "LowerUntilContact", "the descent ended while timed"
     print(f"subtree tick during the descent (contact detector running): median {np.median(ts) * 1e3:.3f} ms  "
           f"p95 {np.percentile(ts, 95) * 1e3:.3f} ms")
 
