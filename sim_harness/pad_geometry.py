@@ -54,14 +54,12 @@ def _slab(o: np.ndarray, d: float, h: float) -> tuple[np.ndarray, np.ndarray]:
 def _box(o: np.ndarray, d: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(rays, entry, exit, edge distance at the entry point) for a box of half extents h, with ray
     origins ``o`` (3, N) in the box frame: ``rays`` indexes the rays that hit it, the other three
-    are given for those only."""
-    n = o.shape[1]
-    tn = np.full(n, -np.inf)
-    tf = np.full(n, np.inf)
-    face = np.zeros(n, dtype=int)
-    for k in range(3):
+    are given for those only. The entry face is the first axis whose slab is entered last."""
+    tn, tf = _slab(o[0], d[0], h[0])
+    face = np.zeros(o.shape[1], dtype=np.intp)
+    for k in (1, 2):
         a, b = _slab(o[k], d[k], h[k])
-        face = np.where(a > tn, k, face)
+        face[a > tn] = k
         tn, tf = np.maximum(tn, a), np.minimum(tf, b)
     idx = np.flatnonzero((tn <= tf) & (tf > 0))
     tn, tf, face = tn[idx], tf[idx], face[idx]
