@@ -285,7 +285,7 @@ class PlaceSkillNode(Node):
         from apps.ros_status import diagnostics
 
         arr = diagnostics(f"{self.get_name()}: skill", self.root, self.running, self.last_result, self.robot,
-                          str(self._writer.get("estimator")), ticks=(self.tick_count.ticks, self.tick_count.repeated))
+                          str(self._writer.get("estimator")), ticks=(self.tick_count.ticks, self.tick_count.repeated, self.pacer.waited))
         arr.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(arr)
 

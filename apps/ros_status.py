@@ -22,9 +22,10 @@ def tree_snapshot(root, running: bool) -> str:
 
 
 def diagnostics(name: str, root, running: bool, last_result: dict | None, robot, estimator: str,
-                ticks: tuple[int, int]) -> DiagnosticArray:
+                ticks: tuple[int, int, int]) -> DiagnosticArray:
     """One DiagnosticStatus: ERROR after a failed run, WARN while a rejected pad image is recent.
-    ``ticks``: (tree ticks, ticks that re-read pad images an earlier tick read) of the current or last run."""
+    ``ticks``: (tree ticks, ticks that re-read pad images an earlier tick read, ticks the pad pacing
+    let through on old images after its wait) of the current or last run."""
     st = DiagnosticStatus(name=name, hardware_id="place_by_touch")
     tip = root.tip().name if root.tip() is not None else ""
     st.level, st.message = DiagnosticStatus.OK, "running" if running else "idle"
@@ -37,7 +38,8 @@ def diagnostics(name: str, root, running: bool, last_result: dict | None, robot,
         st.message = f"pad image rejected: {r.rejected}"
     st.values = [KeyValue(key="tree_status", value=root.status.name), KeyValue(key="running_behaviour", value=tip),
                  KeyValue(key="estimator", value=estimator), KeyValue(key="ticks", value=str(ticks[0])),
-                 KeyValue(key="ticks.repeated_pads", value=str(ticks[1]))]
+                 KeyValue(key="ticks.repeated_pads", value=str(ticks[1])),
+                 KeyValue(key="ticks.after_wait", value=str(ticks[2]))]
     for key in STREAMS:
         age = r.age(key)
         st.values.append(KeyValue(key=f"age.{key}", value="never" if age is None else f"{age:.3f}"))

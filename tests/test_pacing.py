@@ -21,8 +21,9 @@ def _run(pacer: PadPacer, timer_rate: float, pad_rate: float, seconds: float, pa
 
 
 def test_a_tree_faster_than_the_pads_ticks_once_per_new_pair():
-    c = _run(PadPacer(), timer_rate=200.0, pad_rate=50.0, seconds=2.0)
-    assert 95 <= c.ticks <= 101 and c.repeated == 0  # one tick per pair (50 Hz for 2 s), none re-read
+    p = PadPacer()
+    c = _run(p, timer_rate=200.0, pad_rate=50.0, seconds=2.0)
+    assert 95 <= c.ticks <= 101 and c.repeated == 0 == p.waited  # one tick per pair (50 Hz for 2 s), none re-read
 
 
 def test_the_tick_count_sees_re_reads_of_an_unpaced_tree():
@@ -33,10 +34,11 @@ def test_the_tick_count_sees_re_reads_of_an_unpaced_tree():
 
 
 def test_after_frame_wait_without_new_images_the_tree_ticks_at_its_rate_and_counts_it():
-    c = _run(PadPacer(), timer_rate=100.0, pad_rate=100.0, seconds=1.0, pads=(True, False))  # the right pad is silent
+    p = PadPacer()
+    c = _run(p, timer_rate=100.0, pad_rate=100.0, seconds=1.0, pads=(True, False))  # the right pad is silent
     silent = round(FRAME_WAIT * 100.0)  # timer ticks held back once, after the first
     assert abs(c.ticks - (100 - silent)) <= 1  # then every tick: the phases see the stale stream at the tree's rate
-    assert c.repeated == c.ticks - 1  # every tick after the first re-read the right pad's old image
+    assert c.repeated == c.ticks - 1 == p.waited  # every tick after the first re-read the right pad's old image
 
 
 def test_a_new_pair_after_a_silence_paces_the_tree_again():
@@ -50,6 +52,7 @@ def test_a_new_pair_after_a_silence_paces_the_tree_again():
             if c.repeated > before:
                 repeated_at.append(now)
     assert repeated_at and min(repeated_at) >= 0.2 + FRAME_WAIT - 0.011 and max(repeated_at) < 0.5
+    assert p.waited == len(repeated_at)  # the re-reads are exactly the ticks let through after the wait
     assert len(repeated_at) >= 0.3 * 100 - FRAME_WAIT * 100 - 2  # every silent tick after the wait
 
 

@@ -353,7 +353,10 @@ def test_two_namespaced_robots_do_not_see_each_other(ros_env):
         spin_for(node, 2.5)  # a diagnostics message after the run (1 s of sim time)
         ticks = [{kv.key: kv.value for kv in d.values} for d in diags if d.name.startswith("place_by_touch_skill")]
         last = [t for t in ticks if "ticks" in t][-1]
-        assert int(last["ticks"]) > 100 and int(last["ticks.repeated_pads"]) == 0, last  # ~50 % re-read without pacing
+        # without pacing ~11 % of the ticks re-read; with it only a tick after FRAME_WAIT without a new
+        # pair may (a loaded host delays a pad message by that much now and then: 1 of 753 in CI)
+        ticks, repeated, waited = (int(last[k]) for k in ("ticks", "ticks.repeated_pads", "ticks.after_wait"))
+        assert ticks > 100 and repeated <= waited and repeated <= 0.02 * ticks, last
     finally:
         node.destroy_subscription(sub)
         assert stop(skill, sim) == [0, 0]

@@ -9,7 +9,8 @@ since the previous one; a tree faster than the pads ticks at the pads' rate. Whe
 has come for ``wait`` seconds the tree ticks on every timer tick again, on what it has, until a
 new pair comes: a stale or missing stream is then noticed and answered by the phases (their own
 age limits and ``sensor_wait``), and the wrist's force limit is watched at the tree's rate.
-:class:`TickCount` counts, independently of the pacer, the ticks that re-read images.
+:class:`TickCount` counts, independently of the pacer, the ticks that re-read images; the pacer
+counts the ticks it let through after the wait (``waited``): only those may re-read.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ class PadPacer:
         """A new run: its first tick is due whatever the pads did."""
         self._last: tuple[int, int] | None = None
         self._fresh_at = 0.0  # when the last tick on a new pair ran
+        self.waited = 0  # ticks let through on old images, after ``wait`` without a new pair
 
     def due(self, received: tuple[int, int], now: float) -> bool:
         """True if the tree should tick now. ``received``: images accepted so far (left, right);
@@ -41,6 +43,8 @@ class PadPacer:
         self._last = (int(received[0]), int(received[1]))
         if fresh or now < self._fresh_at:  # (a clock that went back: tick, and wait from now)
             self._fresh_at = now
+        else:
+            self.waited += 1
         return True
 
 
