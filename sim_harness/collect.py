@@ -15,12 +15,8 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from sim_harness.world import SimWorld
 
 PER_POSE = 10
 
@@ -32,17 +28,6 @@ def _group_seed(seed: int, obj_index: int, group: int) -> np.random.SeedSequence
 def collect_group(args: tuple) -> tuple[list[dict], int]:
     """Samples of one (object, arm pose) group, in a world of its own; returns (samples, failed
     grasp attempts)."""
-    from sim_harness.world import SimWorld
-
-    robot, sensor = args[6], args[7]  # the order of plan_tasks
-    world = SimWorld(seed=0, robot=robot, sensor=sensor)
-    try:
-        return _group_samples(world, args)
-    finally:
-        world.close()
-
-
-def _group_samples(world: SimWorld, args: tuple) -> tuple[list[dict], int]:
     from sim_harness.objects import load_objects
     from sim_harness.pad_model import PadSensor, randomised_params
     from sim_harness.scenario import (
@@ -56,49 +41,51 @@ def _group_samples(world: SimWorld, args: tuple) -> tuple[list[dict], int]:
         sample_in_hand,
     )
     from sim_harness.shape_variation import WIDTH_MARGIN, draw_variant
+    from sim_harness.world import SimWorld
 
     obj_name, obj_index, group, n, seed, objects_file, robot, sensor, randomise, vary_shapes = args
     spec = load_objects(objects_file)[obj_name]
-    prof = world.sensors.pad.profile
-    rng = np.random.default_rng(_group_seed(seed, obj_index, group))
-    world.rng = np.random.default_rng(rng.integers(2**31))
-    arm = random_arm_pose(world.profile, rng)
-    clearance = world.profile.gripper.palm_clearance
-    shape = None
-    if vary_shapes > 0 and rng.uniform() < vary_shapes:
-        spec, shape = draw_variant(spec, 2 * world.profile.gripper.open - GRASP_MARGIN - WIDTH_MARGIN, rng)
-        shape = shape.as_dict()
-    samples, failures = [], 0
-    for k, theta in enumerate(protocol_angles(n, rng)):
-        draw = None
-        if randomise:
-            params = randomised_params(prof, rng)
-            world.sensors.use(PadSensor(prof, params, seed=int(rng.integers(2**31))))
-            draw = params.as_dict()
-        try:
-            in_hand = sample_in_hand(spec, rng, theta, clearance)
-        except ObjectDoesNotFitError:  # a variant too tall for this angle: no sample here
-            failures += 1
-            continue
-        for attempt in range(3):
-            ho = HandOver(spec, arm, in_hand if attempt == 0 else sample_in_hand(spec, rng, theta, clearance))
-            world.sensors.pad.reseed_noise(int(rng.integers(2**31)))
+    with SimWorld(seed=0, robot=robot, sensor=sensor) as world:
+        prof = world.sensors.pad.profile
+        rng = np.random.default_rng(_group_seed(seed, obj_index, group))
+        world.rng = np.random.default_rng(rng.integers(2**31))
+        arm = random_arm_pose(world.profile, rng)
+        clearance = world.profile.gripper.palm_clearance
+        shape = None
+        if vary_shapes > 0 and rng.uniform() < vary_shapes:
+            spec, shape = draw_variant(spec, 2 * world.profile.gripper.open - GRASP_MARGIN - WIDTH_MARGIN, rng)
+            shape = shape.as_dict()
+        samples, failures = [], 0
+        for k, theta in enumerate(protocol_angles(n, rng)):
+            draw = None
+            if randomise:
+                params = randomised_params(prof, rng)
+                world.sensors.use(PadSensor(prof, params, seed=int(rng.integers(2**31))))
+                draw = params.as_dict()
             try:
-                perform_handover(world, ho)
-                break
-            except GraspError:
+                in_hand = sample_in_hand(spec, rng, theta, clearance)
+            except ObjectDoesNotFitError:  # a variant too tall for this angle: no sample here
                 failures += 1
-        else:
-            continue
-        T = world.tcp_pose()
-        R_WG = T[:3, :3]
-        samples.append({
-            "tactile": world.tactile(), "wrench": world.wrench(), "R_WG": R_WG,
-            "R_GO": R_WG.T @ world.placing_frame_W(), "z_gt": world.placing_normal_W(), "q": world.arm_positions(),
-            "arm_pose": obj_index * 100000 + group, "object": obj_name, **asdict(ho.in_hand),
-            "_order": (obj_index, group, k), "_sensor": draw, "_shape": shape,
-        })
-    return samples, failures
+                continue
+            for attempt in range(3):
+                ho = HandOver(spec, arm, in_hand if attempt == 0 else sample_in_hand(spec, rng, theta, clearance))
+                world.sensors.pad.reseed_noise(int(rng.integers(2**31)))
+                try:
+                    perform_handover(world, ho)
+                    break
+                except GraspError:
+                    failures += 1
+            else:
+                continue
+            T = world.tcp_pose()
+            R_WG = T[:3, :3]
+            samples.append({
+                "tactile": world.tactile(), "wrench": world.wrench(), "R_WG": R_WG,
+                "R_GO": R_WG.T @ world.placing_frame_W(), "z_gt": world.placing_normal_W(), "q": world.arm_positions(),
+                "arm_pose": obj_index * 100000 + group, "object": obj_name, **asdict(ho.in_hand),
+                "_order": (obj_index, group, k), "_sensor": draw, "_shape": shape,
+            })
+        return samples, failures
 
 
 def plan_tasks(objects: list[str], samples: int, seed: int, objects_file: str | None, robot: str, sensor: str,
