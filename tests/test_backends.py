@@ -68,7 +68,6 @@ def test_local_pool_and_ray_give_the_evaluation_of_one_process(tmp_path, ray_loc
     assert len(one) == 4 and one == _rows(tmp_path / "pool" / "trials.csv") == _rows(tmp_path / "ray" / "trials.csv")
 
 
-
 def test_local_pool_and_ray_collect_the_same_samples(ray_local):
     import numpy as np
 
@@ -79,6 +78,7 @@ def test_local_pool_and_ray_collect_the_same_samples(ray_local):
     for other in runs[1:]:
         for k in ("tactile", "wrench", "R_GO", "q"):
             np.testing.assert_array_equal(other[k], runs[0][k], err_msg=k)
+
 
 def test_a_killed_ray_worker_is_retried_and_a_dead_task_reported(tmp_path, ray_local):
     tasks = [(i, str(tmp_path / f"r{i}") if i == 1 else None) for i in range(3)]

@@ -58,7 +58,6 @@ def test_bad_dataset_files(tmp_path):
         load_dataset(partial)
 
 
-
 def test_collect_gives_the_same_samples_whatever_ran_before_and_on_any_worker_count(small):
     # a world kept across groups carried contact state into the next group: the same seed then
     # gave other pad images after an earlier collection in the process, or with more workers
@@ -68,6 +67,7 @@ def test_collect_gives_the_same_samples_whatever_ran_before_and_on_any_worker_co
     for other in (again, pooled):
         for k in ("tactile", "wrench", "R_WG", "R_GO", "q", "theta"):
             np.testing.assert_array_equal(other[k], small[k], err_msg=k)
+
 
 def test_collect_cli_prints_one_json_object(tmp_path):
     out = tmp_path / "c.npz"
