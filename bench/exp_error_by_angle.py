@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     for i in range(len(ds)):
         e = est.estimate(Observation(tactile=ds["tactile"][i], R_WG=ds["R_WG"][i], wrench=ds["wrench"][i]))
         err[i] = np.nan if e.R_GO is None else angular_error(ds["R_WG"][i], e.R_GO, ds["z_gt"][i])
-        ok[i] = e.status.value == "ok"
+        ok[i] = e.ok
         prob[i] = e.extras.get("error_probability", np.nan)
     rows = []
     for lo in np.arange(-80.0, 80.0, BIN_DEG):
