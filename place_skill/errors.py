@@ -35,6 +35,7 @@ class FailureCode(str, Enum):
     OBJECT_DROPPED = "object_dropped"  # the object was falling when the gripper opened
     OBJECT_MOVED = "object_moved"  # the re-touch after the release found the object moved or gone
     PLACEMENT_UNCONFIRMED = "placement_unconfirmed"  # the re-touch could not confirm that the object stands
+    GRIPPER_NOT_CLEAR = "gripper_not_clear"  # the open gripper still pushes on the object while retreating
     TIMEOUT = "timeout"
     PREEMPTED = "preempted"  # a parent (or a ROS cancel) stopped the run
     INTERNAL_ERROR = "internal_error"  # a bug: an exception was caught at the tree boundary

@@ -1124,6 +1124,52 @@ def test_the_re_estimate_after_the_release_is_judged_by_its_axis(monkeypatch, tu
         assert result().stay_tilt < 0.1
 
 
+class _FingerAgainstObject(FakeRobot):
+    """Once the open gripper has risen ``after`` m above where it last opened (the retreat), a
+    finger rubs the object's side: the wrist feels ``push`` N across the grasp for ``frames``
+    wrench readings (None: for the rest of the run)."""
+
+    def __init__(self, push: float, frames: int | None = None, after: float = 0.005, **kw):
+        super().__init__(**kw)
+        self.push, self.frames, self.after = push, frames, after
+        self.z_open, self.pushed = None, 0
+
+    def open_gripper(self):
+        super().open_gripper()
+        self.z_open = float(self.kinematics.tcp_pose(self.q)[2, 3])
+
+    def wrench(self):
+        w = super().wrench()
+        z = float(self.kinematics.tcp_pose(self.q)[2, 3])
+        rising = w is not None and self.gripper_is_open() and self.z_open is not None and z > self.z_open + self.after
+        if rising and (self.frames is None or self.pushed < self.frames):
+            self.pushed += 1
+            w = w + np.array([0.0, self.push, 0.0, 0.0, 0.0, 0.0])
+        return w
+
+
+@pytest.mark.parametrize("push, frames, clear", [(0.5, None, False), (0.2, None, True), (1.0, 2, True)])
+def test_the_retreat_stops_when_the_open_gripper_still_touches_the_object(push, frames, clear):
+    """Cheez-It, probing trial 14 (docs/safety.md): the box stood, but a finger still rubbed its
+    side while G retreated (wrist 0.36-0.98 N; clean retreats 0.01-0.14 N) and SUCCESS was reported.
+    A push above LEAN_FORCE for ALARM_FRAMES frames now stops the arm with ``gripper_not_clear``;
+    a weaker push or a shorter jolt lets the retreat finish."""
+    robot = _FingerAgainstObject(push, frames, theta=0.5, contact_height=CONTACT)
+    root = build(robot)
+    status = tick_until_done(root, robot)
+    rise = float(robot.kinematics.tcp_pose(robot.q)[2, 3]) - robot.z_open
+    if clear:
+        assert status is Status.SUCCESS, error()
+        assert rise > 0.09  # the whole retreat_distance (0.1 m)
+        return
+    assert status is Status.FAILURE
+    e = error()
+    assert e.code.value == "gripper_not_clear" and e.phase == "release" and "while retreating" in e.message, e
+    assert not result().success
+    assert robot.traj is None and robot.state is MotionState.STOPPED  # stopped where it felt the push
+    assert 0.005 < rise < 0.02
+
+
 def test_a_tactile_dropout_while_re_touching_fails_as_a_dropout_holding_the_object():
     """Fault campaign episode 109: the pads' stream stopped while the fingers closed again; the
     re-estimate then read a window with missing frames and raised (internal_error). Now the re-touch

@@ -35,7 +35,11 @@ while the gripper presses it down by P.
    its placing axis (sign-free: with the table under it the estimators cannot tell up from down)
    more than ``stay_tilt`` from vertical -> ``object_moved`` (both: the object is held again).
    Then the gripper opens again and G retreats by ``retreat_distance``; success only after the
-   retreat is done. Known gap (docs/safety.md): a box that tips over *in the plane of the pads*
+   retreat is done.
+7. **Clear?** While G retreats, nothing may push on the open gripper: a wrist force beyond
+   ``LEAN_FORCE`` for ``ALARM_FRAMES`` frames means a finger still touches the object (a tall
+   object: the fingers are still beside it after the retreat) and drags it; the arm stops there
+   and the phase fails with ``gripper_not_clear``. Known gap (docs/safety.md): a box that tips over *in the plane of the pads*
    keeps the closing width and can be re-estimated as standing.
 """
 
@@ -86,7 +90,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         self._open_force = None
         self._reseated = False
         self._open_done_at = None
-        self._alarms = 0
+        self._alarms = self._pushes = 0
         self._force = None
         if (why := validate_parameter("retreat_distance", self.param("retreat_distance"))) is not None:
             self._error = (FailureCode.BAD_PARAMETER, why)
@@ -183,6 +187,8 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
             if dist > 0 and not self._retreat(q, dist, self.config.retreat_speed):
                 return self.fail(*self._error)
             self._stage = "retracting"
+        if self._stage == "retracting" and (why := self._not_clear()) is not None:
+            return self.fail(FailureCode.GRIPPER_NOT_CLEAR, why)
         if self._moving:
             if (waiting := self.await_motion("retracting", "retreat")) is not None:
                 return waiting
@@ -320,6 +326,19 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         if self._open_force - f > self.config.drop_fraction * self.weight:
             return f"the object pushed the gripper up by {self._open_force - f:.2f} N while releasing: it is tipping"
         return None
+
+    def _not_clear(self) -> str | None:
+        """While retreating: does something push on the open gripper (for ALARM_FRAMES frames)?
+        Measured (docs/safety.md): 0.01-0.14 N on clean retreats, 0.36-0.98 N where a finger dragged
+        a box up its side. Needs the wrist (tared: the open gripper holding nothing reads 0)."""
+        if self._force is None:
+            return None
+        push = float(np.linalg.norm(self._force))
+        self._pushes = self._pushes + 1 if push > LEAN_FORCE else 0
+        if self._pushes < ALARM_FRAMES:
+            return None
+        return (f"the open gripper still feels {push:.2f} N while retreating: a finger touches the object and would "
+                "drag it; the arm stopped")
 
     def _not_supported(self, f) -> str | None:
         if f is not None and self.weight is not None:
