@@ -66,6 +66,21 @@ def test_without_the_error_head_only_verify_saves_the_cuboid_from_its_in_plane_f
     assert r.contact_tilts and abs(abs(r.contact_tilts[0]) - r.angular_error) < 0.05
 
 
+def test_a_probed_box_with_a_finger_still_on_its_side_is_no_success():
+    """Cheez-It, probing trial 14 of the evaluation (seed 0): the box stands after the release, but
+    the 10 cm retreat leaves the fingers beside the 21 cm box and one rubs its side. SUCCESS was
+    reported (an unsafe outcome); the retreat now stops on the push, ``gripper_not_clear``."""
+    from sim_harness.evaluation.protocol import TrialSetup, run_trial
+
+    py_trees.blackboard.Blackboard.clear()
+    row = run_trial(("cheez_it", "tactile", 14, 0, TrialSetup(config={"probe_on_low_confidence": True})))
+    assert row["error"] is None, row["error"]
+    assert not row["unsafe"], (row["unsafe"], row["failure_code"], row["failure_message"])
+    assert row["strategy"] == "probe"
+    if not row["success"]:
+        assert row["failure_code"], row
+
+
 @pytest.mark.parametrize("name", ["cylinder", "cuboid"])
 def test_the_tactile_skill_places_a_typical_hand_over_upright(lib, arm_poses, name):
     r = episode(lib, arm_poses, name, 5, "tactile", pose=1)
