@@ -56,6 +56,7 @@ def test_user_errors_are_one_line_naming_the_argument(args, message):
     assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
     errors = [line for line in r.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and message in errors[0], r.stderr
+    assert r.stderr.strip().splitlines() == errors, r.stderr  # nothing else: no banner, no warning
     j = run(*args, "--json")
     obj = json.loads(j.stdout)  # exactly one JSON object, even for an error
     assert j.returncode == 2 and set(obj) == {"error"} and message in obj["error"]["message"]
