@@ -7,54 +7,37 @@ import contextlib
 import os
 import sys
 from collections.abc import Iterator
-
-
-def _fileno(stream) -> int | None:
-    try:
-        return stream.fileno()
-    except (AttributeError, OSError, ValueError):  # pytest capture, notebooks
-        return None
+from typing import TextIO
 
 
 @contextlib.contextmanager
-def c_stdout_to_stderr(discard: bool = False) -> Iterator[None]:
+def _redirected(stream: TextIO, to: TextIO | None) -> Iterator[None]:
+    """Point ``stream``'s file descriptor at ``to`` (None: /dev/null) for the duration of the
+    block; a no-op where the stream has no descriptor (pytest capture, notebooks). Python errors
+    raised in the block are printed after it, when the descriptor is back."""
+    try:
+        fd = stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        yield
+        return
+    stream.flush()
+    saved = os.dup(fd)
+    target = os.open(os.devnull, os.O_WRONLY) if to is None else os.dup(to.fileno())
+    try:
+        os.dup2(target, fd)
+        yield
+    finally:
+        stream.flush()
+        os.dup2(saved, fd)
+        os.close(saved)
+        os.close(target)
+
+
+def c_stdout_to_stderr(discard: bool = False) -> contextlib.AbstractContextManager[None]:
     """Redirect file descriptor 1 to stderr (or to /dev/null) for the duration of the block."""
-    fd = _fileno(sys.stdout)
-    if fd is None:
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(fd)
-    try:
-        if discard:
-            null = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(null, fd)
-            os.close(null)
-        else:
-            os.dup2(sys.stderr.fileno(), fd)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, fd)
-        os.close(saved)
+    return _redirected(sys.stdout, None if discard else sys.stderr)
 
 
-@contextlib.contextmanager
-def c_stderr_discarded() -> Iterator[None]:
-    """Point file descriptor 2 at /dev/null for the duration of the block (Python errors raised
-    in it are printed after the block, when the descriptor is back)."""
-    fd = _fileno(sys.stderr)
-    if fd is None:
-        yield
-        return
-    sys.stderr.flush()
-    saved = os.dup(fd)
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, fd)
-        yield
-    finally:
-        sys.stderr.flush()
-        os.dup2(saved, fd)
-        os.close(saved)
-        os.close(null)
+def c_stderr_discarded() -> contextlib.AbstractContextManager[None]:
+    """Point file descriptor 2 at /dev/null for the duration of the block."""
+    return _redirected(sys.stderr, None)
