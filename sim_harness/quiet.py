@@ -20,9 +20,9 @@ def _redirected(stream: TextIO, to: TextIO | None) -> Iterator[None]:
     except (AttributeError, OSError, ValueError):
         yield
         return
+    target = os.open(os.devnull, os.O_WRONLY) if to is None else os.dup(to.fileno())
     stream.flush()
     saved = os.dup(fd)
-    target = os.open(os.devnull, os.O_WRONLY) if to is None else os.dup(to.fileno())
     try:
         os.dup2(target, fd)
         yield
