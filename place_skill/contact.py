@@ -40,6 +40,7 @@ confirms, a single pad: none is a contact. Measurements behind the thresholds: d
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,7 +108,8 @@ class ContactDetector:
         self.force_reference: float | None = None
         self._t: float | None = None
         self._frame = 0
-        self._recent: list[np.ndarray] = []
+        self._recent = [(0.0, 0.0)] * self.config.agreement_frames  # the last frames' max(z, 0) per pad, a ring
+        self._recent_at = 0
         self._slips = 0
         self.frozen = False
         self._history: list[np.ndarray] = []  # the latest images, for the pre-contact image
@@ -129,11 +131,13 @@ class ContactDetector:
         before = self._history[:-k] or self._history[:1]  # too few frames since calibrating: the oldest
         self.onset = np.mean(before[-self.config.onset_frames:], axis=0) if before else None
         self.at_stop = self._history[-1] if self._history else None
-        self.onset_z, self._recent = None, []
+        self.onset_z = None
+        self._recent, self._recent_at = [(0.0, 0.0)] * self.config.agreement_frames, 0
 
     def unfreeze(self) -> None:
         """Back to free air (the suspected contact vanished): touch against the trend again."""
-        self.frozen, self.onset, self.at_stop, self.onset_z, self._recent = False, None, None, None, []
+        self.frozen, self.onset, self.at_stop, self.onset_z = False, None, None, None
+        self._recent, self._recent_at = [(0.0, 0.0)] * self.config.agreement_frames, 0
 
     def describe(self) -> str:
         zs = ", ".join(f"{z:+.1f}" for z in self.last_z)
@@ -147,7 +151,7 @@ class ContactDetector:
         without F/T) and the descent's tracking error (m)."""
         c = self.config
         img = np.asarray(tactile, dtype=float)
-        means = img.reshape(2, -1).mean(axis=1)
+        means = img.reshape(2, -1).sum(axis=1) / img[0].size  # what .mean(axis=1) computes, without its overhead
         dt = c.sample_period if self._t is None else max(t - self._t, 0.0)
         self._t = t
         if self.reference is None:
@@ -169,32 +173,42 @@ class ContactDetector:
             return Evidence()
         self.last_change = means - self.reference
         l1 = _l1_distance(img, self.image)
-        sigma = np.sqrt(self.l1_var + np.maximum(c.sigma_floor * img[0].size, c.sigma_relative_floor * self.reference * img[0].size) ** 2)
-        self.last_z = (l1 - self.l1_mean) / sigma
+        # per pad in Python floats: the same IEEE operations as numpy's on these (2,) arrays (+, -, *,
+        # /, sqrt, max; squares as products) at a tenth of the per-call cost; the frames are finite
+        # (the phases' StreamGuard), so no NaN reaches a max
+        n, lc, ref = img[0].size, self.last_change.tolist(), self.reference.tolist()
+        l1s, mean, var = l1.tolist(), self.l1_mean.tolist(), self.l1_var.tolist()
+        floors = [max(c.sigma_floor * n, c.sigma_relative_floor * r * n) for r in ref]
+        sigma = [math.sqrt(v + f * f) for v, f in zip(var, floors, strict=True)]
+        zs = [(x - m) / sd for x, m, sd in zip(l1s, mean, sigma, strict=True)]
+        self.last_z = np.array(zs)
         dF = None if (load is None or self.force_reference is None) else load - self.force_reference
         self.last_force_change = dF
         self._frame += 1
-        moved = self.last_z > c.threshold
-        z_touch, pressed = self.last_z, False
+        z_touch, pressed = zs, False
         if self.frozen and self.onset is not None:
-            def z(ref):  # as last_z, against another reference image
-                return (_l1_distance(img, ref) - self.l1_mean) / sigma
-            self.onset_z = z_touch = z(self.onset)
+            def z(ref_image):  # as last_z, against another reference image
+                return (_l1_distance(img, ref_image) - self.l1_mean) / np.array(sigma)
+            onset_z = z(self.onset)
+            self.onset_z, z_touch = onset_z, onset_z.tolist()
             pressed = bool(np.maximum(z(self.at_stop), 0.0).sum() >= 2 * c.threshold)
         else:
             self._history = [*self._history[-(c.onset_frames + c.agreement_frames - 1):], img]
-        self._recent = [*self._recent[-(c.agreement_frames - 1):], np.maximum(z_touch, 0.0)]
-        touch = bool(np.max(self._recent, axis=0).sum() >= 2 * c.threshold)
+        # the ring starts at zero: a max over fewer frames than agreement_frames, as z is clipped at 0
+        self._recent[self._recent_at] = (max(z_touch[0], 0.0), max(z_touch[1], 0.0))
+        self._recent_at = (self._recent_at + 1) % c.agreement_frames
+        left, right = map(max, zip(*self._recent, strict=True))
+        touch = left + right >= 2 * c.threshold
         force = bool(self.has_force and dF is not None and dF < -c.force)
-        falling = bool(np.any(self.last_change < -c.slip_fraction * np.maximum(self.reference, c.sigma_floor)))
+        falling = any(d < -c.slip_fraction * max(r, c.sigma_floor) for d, r in zip(lc, ref, strict=True))
         self._slips = self._slips + 1 if (falling and not force) else 0
-        if not self.frozen and c.drift_time_constant > 0 and not np.any(moved) and not force:
-            a = 1.0 - np.exp(-dt / c.drift_time_constant)
-            self.reference = self.reference + a * self.last_change
+        if not self.frozen and c.drift_time_constant > 0 and not any(x > c.threshold for x in zs) and not force:
+            a = float(1.0 - np.exp(-dt / c.drift_time_constant))
+            self.reference = np.array([r + a * d for r, d in zip(ref, lc, strict=True)])
             self.image = self.image + a * (img - self.image)
-            b = 1.0 - np.exp(-dt / c.variability_time_constant)
-            self.l1_var = self.l1_var + b * ((l1 - self.l1_mean) ** 2 - self.l1_var)
-            self.l1_mean = self.l1_mean + b * (l1 - self.l1_mean)
+            b = float(1.0 - np.exp(-dt / c.variability_time_constant))
+            self.l1_var = np.array([v + b * ((x - m) * (x - m) - v) for v, x, m in zip(var, l1s, mean, strict=True)])
+            self.l1_mean = np.array([m + b * (x - m) for m, x in zip(mean, l1s, strict=True)])
             if dF is not None:
                 self.force_reference += a * dF
         return Evidence(force, touch, tracking_error > c.stall_error,

@@ -91,10 +91,13 @@ def gripper_pose(robot: Robot, q: np.ndarray | None = None) -> np.ndarray | None
     return None if q is None else robot.kinematics.tcp_pose(q)
 
 
-def carried_load(robot: Robot, wrench: np.ndarray | None, q: np.ndarray | None) -> float | None:
+def carried_load(robot: Robot, wrench: np.ndarray | None, q: np.ndarray | None,
+                 R_WG: np.ndarray | None = None) -> float | None:
     """The vertical load the wrist carries (N, the wrench's force along +z_W): W while holding an
-    object of weight W in free air, 0 once the table carries it, -P while pressing it down by P."""
+    object of weight W in free air, 0 once the table carries it, -P while pressing it down by P.
+    ``R_WG``: the gripper's orientation at q, where the caller has it (else from the kinematics)."""
     if wrench is None or q is None:
         return None
-    R_WG = robot.kinematics.tcp_pose(q)[:3, :3]
+    if R_WG is None:
+        R_WG = robot.kinematics.tcp_pose(q)[:3, :3]
     return float((R_WG @ np.asarray(wrench[:3], dtype=float))[2])

@@ -10,6 +10,7 @@ a change comes within ``frozen_time``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,14 +50,16 @@ class StreamGuard:
             return Refusal(FailureCode.SENSOR_INVALID, f"{self.kind} frame is not numeric")
         if x.shape != self.shape:
             return Refusal(FailureCode.SENSOR_INVALID, f"{self.kind} frame has shape {x.shape}, expected {self.shape}")
-        if not np.all(np.isfinite(x)):
+        # min/max propagate NaN and infinity: one pass each instead of np.isfinite's extra pass
+        lo, hi = (float(x.min()), float(x.max())) if self.kind == "tactile" else (0.0, float(np.abs(x).max()))
+        if not (math.isfinite(lo) and math.isfinite(hi)):
             return Refusal(FailureCode.SENSOR_INVALID, f"{self.kind} frame contains NaN or infinite values")
-        if self.kind == "tactile" and (x.min() < -1e-6 or x.max() > 1 + 1e-6):
-            return Refusal(FailureCode.SENSOR_INVALID, f"tactile values outside [0, 1]: [{x.min():.3g}, {x.max():.3g}]")
-        if self.kind == "wrench" and np.abs(x).max() > MAX_FORCE:
-            return Refusal(FailureCode.SENSOR_INVALID, f"wrench reading {np.abs(x).max():.3g} beyond any sensor's range")
-        if self._last is not None and np.array_equal(x, self._last):
-            if self.kind == "wrench" or x.max() > CONTACT_LEVEL:
+        if self.kind == "tactile" and (lo < -1e-6 or hi > 1 + 1e-6):
+            return Refusal(FailureCode.SENSOR_INVALID, f"tactile values outside [0, 1]: [{lo:.3g}, {hi:.3g}]")
+        if self.kind == "wrench" and hi > MAX_FORCE:
+            return Refusal(FailureCode.SENSOR_INVALID, f"wrench reading {hi:.3g} beyond any sensor's range")
+        if self._last is not None and bool((x == self._last).all()):  # same shape: checked above
+            if self.kind == "wrench" or hi > CONTACT_LEVEL:
                 if self._since is not None and now - self._since >= self.frozen_time:
                     return Refusal(FailureCode.SENSOR_INVALID,
                                    f"{self.kind} stream frozen: identical frames for {now - self._since:.2f} s")

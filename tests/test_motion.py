@@ -344,3 +344,21 @@ def test_the_hand_is_the_grippers_collision_boxes_in_G(model, tmp_path):
         collision_box_corners(urdf, ["b"])
     with pytest.raises(ValueError, match="not found"):
         collision_box_corners(urdf, ["c"])
+
+
+def test_poses_are_fresh_arrays_and_bad_configurations_raise(model, arm_poses):
+    q = np.asarray(arm_poses[0].q, dtype=float)
+    T, W = model.tcp_pose(q), model.wrist_pose(q)
+    T[:] = 0.0
+    W[:] = 0.0  # the caller owns them: changing one changes no later answer
+    assert np.allclose(model.tcp_pose(q)[3], [0, 0, 0, 1]) and np.allclose(model.wrist_pose(q)[3], [0, 0, 0, 1])
+    T1 = model.tcp_pose(q)
+    model.tcp_pose(q + 0.1)  # another configuration does not move a pose already returned
+    assert np.array_equal(T1, model.tcp_pose(q))
+    for bad in (np.nan, np.inf):
+        q_bad = q.copy()
+        q_bad[-1] = bad
+        with pytest.raises(ValueError, match="finite"):
+            model.tcp_pose(q_bad)
+    with pytest.raises(ValueError, match="finite"):
+        model.tcp_pose(q[:-1])

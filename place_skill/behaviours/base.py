@@ -199,6 +199,6 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         e = self.get("estimate")
         return self.run_estimator() if e is not None and e.ok else None
 
-    def load(self, wrench: np.ndarray | None, q: np.ndarray | None) -> float | None:
+    def load(self, wrench: np.ndarray | None, q: np.ndarray | None, R_WG: np.ndarray | None = None) -> float | None:
         """The wrist's carried load (N, see ``place_skill.robot.carried_load``), None without F/T."""
-        return carried_load(self.robot, wrench, q) if self.robot.has_wrench else None
+        return carried_load(self.robot, wrench, q, R_WG) if self.robot.has_wrench else None

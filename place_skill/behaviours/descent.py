@@ -99,13 +99,13 @@ class Descent:
         self.phase.execute(self.traj)
         self.t_start = self.robot.now()
 
-    def _tracking_error(self, q: np.ndarray) -> float:
-        """m by which G is above where the descent commands it now (0 when on track or holding)."""
+    def _tracking_error(self, T_WG: np.ndarray) -> float:
+        """m by which G (at ``T_WG`` now) is above where the descent commands it now (0 when on
+        track or holding)."""
         if self._confirming_since is not None:
             return 0.0
         q_cmd, _ = self.traj.sample(self.robot.now() - self.t_start)
-        m = self.robot.kinematics
-        return max(0.0, float(m.tcp_pose(q)[2, 3] - m.tcp_pose(q_cmd)[2, 3]))
+        return max(0.0, float(T_WG[2, 3] - self.robot.kinematics.tcp_pose(q_cmd)[2, 3]))
 
     def step(self) -> Outcome | None:
         """None while descending; an Outcome (robot stopped) when done."""
@@ -119,8 +119,9 @@ class Descent:
         wrench = r.wrench() if r.has_wrench else None
         if r.has_wrench and (refusal := self.wrench_guard.check(wrench, now)) is not None:
             return self._end(code=refusal.code, message=f"{refusal.reason} during the descent")
-        lag = self._tracking_error(q)
-        ev = self.detector.update(tactile, now, self.phase.load(wrench, q), lag)
+        T_WG = r.kinematics.tcp_pose(q)
+        lag = self._tracking_error(T_WG)
+        ev = self.detector.update(tactile, now, self.phase.load(wrench, q, T_WG[:3, :3]), lag)
         if wrench is not None and self._confirming_since is None and not ev.force:
             w = np.asarray(wrench, dtype=float)
             self.free_wrench = w if self.free_wrench is None else self.free_wrench + 0.2 * (w - self.free_wrench)
