@@ -116,9 +116,12 @@ class Descent:
         tactile = r.tactile()
         if (refusal := self.tactile_guard.check(tactile, now)) is not None:
             return self._end(code=refusal.code, message=f"{refusal.reason} during the descent")
+        tactile = np.asarray(tactile, dtype=float)  # converted once for every reader of the frame
         wrench = r.wrench() if r.has_wrench else None
         if r.has_wrench and (refusal := self.wrench_guard.check(wrench, now)) is not None:
             return self._end(code=refusal.code, message=f"{refusal.reason} during the descent")
+        if wrench is not None:
+            wrench = np.asarray(wrench, dtype=float)
         T_WG = r.kinematics.tcp_pose(q)
         lag = self._tracking_error(T_WG)
         ev = self.detector.update(tactile, now, self.phase.load(wrench, q, T_WG[:3, :3]), lag)
