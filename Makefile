@@ -45,7 +45,7 @@ demo: setup
 test: setup
 	$(BIN)/python -m pytest -q
 
-# the fast part (no pybullet episodes, no ROS processes): a few seconds
+# the fast part (no placing episodes, no ROS processes): ~3 min on the 2-core CI machine
 test-quick: setup
 	$(BIN)/python -m pytest -q -m "not slow and not ros"
 
