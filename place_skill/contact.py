@@ -41,6 +41,7 @@ confirms, a single pad: none is a contact. Measurements behind the thresholds: d
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -108,8 +109,7 @@ class ContactDetector:
         self.force_reference: float | None = None
         self._t: float | None = None
         self._frame = 0
-        self._recent = [(0.0, 0.0)] * self.config.agreement_frames  # the last frames' max(z, 0) per pad, a ring
-        self._recent_at = 0
+        self._recent: deque[tuple[float, float]] = deque(maxlen=self.config.agreement_frames)  # the last frames' max(z, 0) per pad
         self._slips = 0
         self.frozen = False
         self._history: list[np.ndarray] = []  # the latest images, for the pre-contact image
@@ -132,12 +132,12 @@ class ContactDetector:
         self.onset = np.mean(before[-self.config.onset_frames:], axis=0) if before else None
         self.at_stop = self._history[-1] if self._history else None
         self.onset_z = None
-        self._recent, self._recent_at = [(0.0, 0.0)] * self.config.agreement_frames, 0
+        self._recent.clear()
 
     def unfreeze(self) -> None:
         """Back to free air (the suspected contact vanished): touch against the trend again."""
         self.frozen, self.onset, self.at_stop, self.onset_z = False, None, None, None
-        self._recent, self._recent_at = [(0.0, 0.0)] * self.config.agreement_frames, 0
+        self._recent.clear()
 
     def describe(self) -> str:
         zs = ", ".join(f"{z:+.1f}" for z in self.last_z)
@@ -194,9 +194,7 @@ class ContactDetector:
             pressed = bool(np.maximum(z(self.at_stop), 0.0).sum() >= 2 * c.threshold)
         else:
             self._history = [*self._history[-(c.onset_frames + c.agreement_frames - 1):], img]
-        # the ring starts at zero: a max over fewer frames than agreement_frames, as z is clipped at 0
-        self._recent[self._recent_at] = (max(z_touch[0], 0.0), max(z_touch[1], 0.0))
-        self._recent_at = (self._recent_at + 1) % c.agreement_frames
+        self._recent.append((max(z_touch[0], 0.0), max(z_touch[1], 0.0)))
         left, right = map(max, zip(*self._recent, strict=True))
         touch = left + right >= 2 * c.threshold
         force = bool(self.has_force and dF is not None and dF < -c.force)

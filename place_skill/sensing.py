@@ -35,11 +35,10 @@ class StreamGuard:
             raise ValueError("kind must be 'tactile' or 'wrench'")
         self.kind, self.shape, self.frozen_time = kind, tuple(shape), float(frozen_time)
         self._last: np.ndarray | None = None
-        self._last_hi: float | None = None  # the last frame's max (|max| for a wrench)
         self._since: float | None = None
 
     def reset(self) -> None:
-        self._last, self._last_hi, self._since = None, None, None
+        self._last, self._since = None, None
 
     def check(self, frame, now: float) -> Refusal | None:
         """None for a usable frame, else why not."""
@@ -59,13 +58,12 @@ class StreamGuard:
             return Refusal(FailureCode.SENSOR_INVALID, f"tactile values outside [0, 1]: [{lo:.3g}, {hi:.3g}]")
         if self.kind == "wrench" and hi > MAX_FORCE:
             return Refusal(FailureCode.SENSOR_INVALID, f"wrench reading {hi:.3g} beyond any sensor's range")
-        # frames whose maxima differ are not identical: compare the arrays only when they agree
-        if hi == self._last_hi and bool((x == self._last).all()):  # same shape: checked above
+        if self._last is not None and bool((x == self._last).all()):  # same shape: checked above
             if self.kind == "wrench" or hi > CONTACT_LEVEL:
                 if self._since is not None and now - self._since >= self.frozen_time:
                     return Refusal(FailureCode.SENSOR_INVALID,
                                    f"{self.kind} stream frozen: identical frames for {now - self._since:.2f} s")
         else:
             self._since = now
-        self._last, self._last_hi = x, hi
+        self._last = x
         return None

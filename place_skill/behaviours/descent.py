@@ -126,8 +126,7 @@ class Descent:
         lag = self._tracking_error(T_WG)
         ev = self.detector.update(tactile, now, self.phase.load(wrench, q, T_WG[:3, :3]), lag)
         if wrench is not None and self._confirming_since is None and not ev.force:
-            w = np.asarray(wrench, dtype=float)
-            self.free_wrench = w if self.free_wrench is None else self.free_wrench + 0.2 * (w - self.free_wrench)
+            self.free_wrench = wrench if self.free_wrench is None else self.free_wrench + 0.2 * (wrench - self.free_wrench)
         d = self.detector
         if ev.overload:
             return self._end(code=FailureCode.EXCESSIVE_FORCE, message=f"{d.describe()} (limit {self.phase.config.force_limit} N)")
