@@ -128,16 +128,17 @@ class RobotModel:
         return q
 
     def tcp_pose(self, q: np.ndarray) -> np.ndarray:
-        """T_WG for configuration q."""
+        """T_WG for configuration q (a new array, not a view of the model's data)."""
         q = self._check(q)
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.tcp_id].homogeneous  # a new array, not a view of the model's data
+        # the joints, then this one frame: bit for bit what framesForwardKinematics gives, at half its cost
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self.tcp_id).homogeneous
 
     def wrist_pose(self, q: np.ndarray) -> np.ndarray:
         """T_W,wrist for configuration q (the wrist F/T link)."""
         q = self._check(q)
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.wrist_id].homogeneous
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self.wrist_id).homogeneous
 
     def tcp_pose_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(T_WG, J) with J (6, nq) the TCP Jacobian in LOCAL_WORLD_ALIGNED: rows [v; omega]."""

@@ -41,15 +41,30 @@ class JointTrajectory:
     def _time_list(self) -> list[float]:
         return self.times.tolist()
 
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """(q, qd) at time t (s), linearly interpolated; clamped to the ends."""
+    def _segment(self, t: float) -> tuple[int, float] | None:
+        """(i, a) with t = times[i] + a (times[i+1] - times[i]); None outside (0, duration)."""
         times = self._time_list  # sampled before every physics step in simulation: bisect on floats
-        if t <= 0.0:
-            return self.positions[0].copy(), self.velocities[0].copy()
-        if t >= times[-1]:
-            return self.positions[-1].copy(), np.zeros_like(self.velocities[-1])
+        if t <= 0.0 or t >= times[-1]:
+            return None
         i = bisect_left(times, t) - 1  # = np.searchsorted(times, t) - 1
-        a = (t - times[i]) / (times[i + 1] - times[i])
+        return i, (t - times[i]) / (times[i + 1] - times[i])
+
+    def position(self, t: float) -> np.ndarray:
+        """q at time t (s), linearly interpolated; clamped to the ends (the q of :meth:`sample`)."""
+        seg = self._segment(t)
+        if seg is None:
+            return self.positions[0 if t <= 0.0 else -1].copy()
+        i, a = seg
+        return (1 - a) * self.positions[i] + a * self.positions[i + 1]
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qd) at time t (s), linearly interpolated; clamped to the ends (qd = 0 after the end)."""
+        seg = self._segment(t)
+        if seg is None:
+            if t <= 0.0:
+                return self.positions[0].copy(), self.velocities[0].copy()
+            return self.positions[-1].copy(), np.zeros_like(self.velocities[-1])
+        i, a = seg
         q = (1 - a) * self.positions[i] + a * self.positions[i + 1]
         qd = (1 - a) * self.velocities[i] + a * self.velocities[i + 1]
         return q, qd

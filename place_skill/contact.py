@@ -90,6 +90,18 @@ class Evidence:
     pressed: bool = False  # while frozen: the pads changed since the stop frame itself (something pushes back)
 
 
+_EVIDENCE: dict[tuple[bool, ...], Evidence] = {}
+
+
+def _evidence(*flags: bool) -> Evidence:
+    """The Evidence of these flags (in field order), one shared instance per combination: it is
+    immutable, and a frame costs less without building one (~2.5 us) each time."""
+    e = _EVIDENCE.get(flags)
+    if e is None:
+        e = _EVIDENCE[flags] = Evidence(*flags)
+    return e
+
+
 class ContactDetector:
     """Feed frames with :meth:`update`. ``freeze()`` stops the references following the signal
     and judges touch against the images just before it (while the descent holds still to confirm
@@ -101,11 +113,13 @@ class ContactDetector:
         self.reset()
 
     def reset(self) -> None:
-        self._cal: list[tuple[np.ndarray, float | None]] = []
-        self.reference: np.ndarray | None = None  # per-pad mean reading
+        self._cal: list[tuple[np.ndarray, float | None, np.ndarray]] = []  # (pad means, load, image) while calibrating
+        # per pad, as Python floats (left, right): the free-air mean reading, and the running mean
+        # and variance of the L1 distance from the image trend; the properties give arrays
+        self._ref: tuple[float, float] | None = None
+        self._l1_mean: tuple[float, float] | None = None
+        self._l1_var: tuple[float, float] | None = None
         self.image: np.ndarray | None = None  # the free-air image trend
-        self.l1_mean: np.ndarray | None = None
-        self.l1_var: np.ndarray | None = None
         self.force_reference: float | None = None
         self._t: float | None = None
         self._frame = 0
@@ -115,14 +129,39 @@ class ContactDetector:
         self._history: list[np.ndarray] = []  # the latest images, for the pre-contact image
         self.onset: np.ndarray | None = None  # the pre-contact image while frozen
         self.at_stop: np.ndarray | None = None  # the image of the frame that stopped the descent
-        self.last_change = np.zeros(2)
-        self.last_z = np.zeros(2)
+        self._last_change: tuple[float, float] = (0.0, 0.0)
+        self._last_z: tuple[float, float] = (0.0, 0.0)
         self.onset_z: np.ndarray | None = None  # z against the pre-contact image while frozen
         self.last_force_change: float | None = None
 
     @property
     def calibrated(self) -> bool:
-        return self.reference is not None
+        return self._ref is not None
+
+    @property
+    def reference(self) -> np.ndarray | None:
+        """Each pad's free-air mean reading (2,); None before calibration."""
+        return None if self._ref is None else np.array(self._ref)
+
+    @property
+    def l1_mean(self) -> np.ndarray | None:
+        """Running mean (2,) of each pad's L1 distance from the image trend."""
+        return None if self._l1_mean is None else np.array(self._l1_mean)
+
+    @property
+    def l1_var(self) -> np.ndarray | None:
+        """Running variance (2,) of each pad's L1 distance from the image trend."""
+        return None if self._l1_var is None else np.array(self._l1_var)
+
+    @property
+    def last_change(self) -> np.ndarray:
+        """The last frame's change (2,) of each pad's mean reading against the reference."""
+        return np.array(self._last_change)
+
+    @property
+    def last_z(self) -> np.ndarray:
+        """The last frame's z-score (2,) of each pad against its free-air trend."""
+        return np.array(self._last_z)
 
     def freeze(self) -> None:
         """Hold the references; from the next frame on, touch is the change since just before now."""
@@ -140,7 +179,7 @@ class ContactDetector:
         self._recent.clear()
 
     def describe(self) -> str:
-        zs = ", ".join(f"{z:+.1f}" for z in self.last_z)
+        zs = ", ".join(f"{z:+.1f}" for z in self._last_z)
         if self.onset_z is not None:
             zs += " (since the stop " + ", ".join(f"{z:+.1f}" for z in self.onset_z) + ")"
         f = "" if self.last_force_change is None else f", wrist load {self.last_force_change:+.2f} N"
@@ -151,63 +190,76 @@ class ContactDetector:
         without F/T) and the descent's tracking error (m)."""
         c = self.config
         img = np.asarray(tactile, dtype=float)
-        means = img.reshape(2, -1).sum(axis=1) / img[0].size  # what .mean(axis=1) computes, without its overhead
+        n = img[0].size
+        means = img.reshape(2, -1).sum(axis=1) / n  # what .mean(axis=1) computes, without its overhead
         dt = c.sample_period if self._t is None else max(t - self._t, 0.0)
         self._t = t
-        if self.reference is None:
-            self._cal.append((means, load, img))
-            forces = [f for _, f, _ in self._cal if f is not None]
-            if len(self._cal) >= c.calibration_samples:
-                cal = np.array([m for m, _, _ in self._cal])
-                self.reference = np.median(cal, axis=0)
-                imgs = np.array([i for _, _, i in self._cal])
-                self.image = np.median(imgs, axis=0)
-                l1 = np.abs(imgs - self.image).reshape(len(imgs), 2, -1).sum(axis=2)
-                self.l1_mean, self.l1_var = l1.mean(axis=0), l1.var(axis=0)
-                self.force_reference = float(np.median(forces)) if forces else None
-            elif self.has_force and len(forces) >= 2:
-                # still calibrating: a load drop against the median so far is force evidence already
-                dF = forces[-1] - float(np.median(forces[:-1]))
-                self.last_force_change = dF
-                return Evidence(force=dF < -c.force, overload=abs(dF) > c.force_limit)
-            return Evidence()
-        self.last_change = means - self.reference
-        l1 = _l1_distance(img, self.image)
-        # per pad in Python floats: the same IEEE operations as numpy's on these (2,) arrays (+, -, *,
-        # /, sqrt, max; squares as products) at a tenth of the per-call cost; the frames are finite
-        # (the phases' StreamGuard), so no NaN reaches a max
-        n, lc, ref = img[0].size, self.last_change.tolist(), self.reference.tolist()
-        l1s, mean, var = l1.tolist(), self.l1_mean.tolist(), self.l1_var.tolist()
-        floors = [max(c.sigma_floor * n, c.sigma_relative_floor * r * n) for r in ref]
-        sigma = [math.sqrt(v + f * f) for v, f in zip(var, floors, strict=True)]
-        zs = [(x - m) / sd for x, m, sd in zip(l1s, mean, sigma, strict=True)]
-        self.last_z = np.array(zs)
+        if self._ref is None:
+            if (dF := self._calibrate(means, load, img)) is not None:  # a load drop while calibrating is force evidence
+                return _evidence(dF < -c.force, False, False, abs(dF) > c.force_limit, False, False, False)
+            return _evidence(False, False, False, False, False, False, False)
+        # per pad in Python floats, written out for the two pads: the same IEEE operations as numpy's
+        # on (2,) arrays (+, -, *, /, sqrt, max; squares as products) at a fraction of the per-call
+        # cost; the frames are finite (the phases' StreamGuard), so no NaN reaches a max
+        m0, m1 = means.tolist()
+        (r0, r1), (mu0, mu1), (v0, v1) = self._ref, self._l1_mean, self._l1_var
+        d0, d1 = m0 - r0, m1 - r1
+        self._last_change = (d0, d1)
+        x0, x1 = _l1_distance(img, self.image).tolist()
+        f0, f1 = max(c.sigma_floor * n, c.sigma_relative_floor * r0 * n), max(c.sigma_floor * n, c.sigma_relative_floor * r1 * n)
+        s0, s1 = math.sqrt(v0 + f0 * f0), math.sqrt(v1 + f1 * f1)
+        z0, z1 = (x0 - mu0) / s0, (x1 - mu1) / s1
+        self._last_z = (z0, z1)
         dF = None if (load is None or self.force_reference is None) else load - self.force_reference
         self.last_force_change = dF
         self._frame += 1
-        z_touch, pressed = zs, False
+        pressed = False
         if self.frozen and self.onset is not None:
+            mean, sigma = np.array(self._l1_mean), np.array((s0, s1))
+
             def z(ref_image):  # as last_z, against another reference image
-                return (_l1_distance(img, ref_image) - self.l1_mean) / np.array(sigma)
-            onset_z = z(self.onset)
-            self.onset_z, z_touch = onset_z, onset_z.tolist()
+                return (_l1_distance(img, ref_image) - mean) / sigma
+            self.onset_z = z(self.onset)
+            t0, t1 = self.onset_z.tolist()
             pressed = bool(np.maximum(z(self.at_stop), 0.0).sum() >= 2 * c.threshold)
         else:
+            t0, t1 = z0, z1
             self._history = [*self._history[-(c.onset_frames + c.agreement_frames - 1):], img]
-        self._recent.append((max(z_touch[0], 0.0), max(z_touch[1], 0.0)))
+        self._recent.append((max(t0, 0.0), max(t1, 0.0)))
         left, right = map(max, zip(*self._recent, strict=True))
         touch = left + right >= 2 * c.threshold
         force = bool(self.has_force and dF is not None and dF < -c.force)
-        falling = any(d < -c.slip_fraction * max(r, c.sigma_floor) for d, r in zip(lc, ref, strict=True))
+        falling = d0 < -c.slip_fraction * max(r0, c.sigma_floor) or d1 < -c.slip_fraction * max(r1, c.sigma_floor)
         self._slips = self._slips + 1 if (falling and not force) else 0
-        if not self.frozen and c.drift_time_constant > 0 and not any(x > c.threshold for x in zs) and not force:
+        if not self.frozen and c.drift_time_constant > 0 and not (z0 > c.threshold or z1 > c.threshold) and not force:
             a = float(1.0 - np.exp(-dt / c.drift_time_constant))
-            self.reference = np.array([r + a * d for r, d in zip(ref, lc, strict=True)])
+            self._ref = (r0 + a * d0, r1 + a * d1)
             self.image = self.image + a * (img - self.image)
             b = float(1.0 - np.exp(-dt / c.variability_time_constant))
-            self.l1_var = np.array([v + b * ((x - m) * (x - m) - v) for v, x, m in zip(var, l1s, mean, strict=True)])
-            self.l1_mean = np.array([m + b * (x - m) for m, x in zip(mean, l1s, strict=True)])
+            self._l1_var = (v0 + b * ((x0 - mu0) * (x0 - mu0) - v0), v1 + b * ((x1 - mu1) * (x1 - mu1) - v1))
+            self._l1_mean = (mu0 + b * (x0 - mu0), mu1 + b * (x1 - mu1))
             if dF is not None:
                 self.force_reference += a * dF
-        return Evidence(force, touch, tracking_error > c.stall_error,
-                        dF is not None and abs(dF) > c.force_limit, self._slips >= 2, True, pressed)
+        return _evidence(force, touch, tracking_error > c.stall_error, dF is not None and abs(dF) > c.force_limit,
+                         self._slips >= 2, True, pressed)
+
+    def _calibrate(self, means: np.ndarray, load: float | None, img: np.ndarray) -> float | None:
+        """Collect a free-air frame; after ``calibration_samples`` of them the references are their
+        medians (the image trend per taxel) and the L1 distances' mean and variance. Until then,
+        with F/T, the latest load's change against the median of those before it (N, also
+        ``last_force_change``), None without two loads."""
+        c = self.config
+        self._cal.append((means, load, img))
+        forces = [f for _, f, _ in self._cal if f is not None]
+        if len(self._cal) >= c.calibration_samples:
+            cal = np.array([m for m, _, _ in self._cal])
+            self._ref = tuple(np.median(cal, axis=0).tolist())
+            imgs = np.array([i for _, _, i in self._cal])
+            self.image = np.median(imgs, axis=0)
+            l1 = np.abs(imgs - self.image).reshape(len(imgs), 2, -1).sum(axis=2)
+            self._l1_mean, self._l1_var = tuple(l1.mean(axis=0).tolist()), tuple(l1.var(axis=0).tolist())
+            self.force_reference = float(np.median(forces)) if forces else None
+        elif self.has_force and len(forces) >= 2:
+            self.last_force_change = forces[-1] - float(np.median(forces[:-1]))
+            return self.last_force_change
+        return None

@@ -362,3 +362,24 @@ def test_poses_are_fresh_arrays_and_bad_configurations_raise(model, arm_poses):
             model.tcp_pose(q_bad)
     with pytest.raises(ValueError, match="finite"):
         model.tcp_pose(q[:-1])
+
+
+def test_poses_equal_the_all_frames_forward_kinematics_bit_for_bit(model, rng):
+    import pinocchio as pin
+
+    for _ in range(200):
+        q = rng.uniform(model.limits.lower, model.limits.upper)
+        pin.framesForwardKinematics(model.model, model.data, q)
+        T, W = model.data.oMf[model.tcp_id].homogeneous, model.data.oMf[model.wrist_id].homogeneous
+        assert np.array_equal(model.tcp_pose(q), T) and np.array_equal(model.wrist_pose(q), W)
+
+
+def test_a_trajectorys_position_is_its_samples_q(model, arm_poses, rng):
+    q = np.array(arm_poses[1].q)
+    wps = np.clip([q, q + 0.2 * np.r_[0, np.ones(7)]], model.limits.lower, model.limits.upper)
+    traj = time_parameterise(wps, model.limits.scaled(0.5), dt=0.01)
+    for t in [-1.0, 0.0, *rng.uniform(0, traj.duration, 50), traj.duration, traj.duration + 1]:
+        q_t, qd_t = traj.sample(t)
+        assert np.array_equal(traj.position(t), q_t)
+    assert np.array_equal(traj.sample(traj.duration + 1)[1], np.zeros(8))
+    assert np.array_equal(traj.sample(-1.0)[1], traj.velocities[0])

@@ -104,7 +104,7 @@ class Descent:
         track or holding)."""
         if self._confirming_since is not None:
             return 0.0
-        q_cmd, _ = self.traj.sample(self.robot.now() - self.t_start)
+        q_cmd = self.traj.position(self.robot.now() - self.t_start)
         return max(0.0, float(T_WG[2, 3] - self.robot.kinematics.tcp_pose(q_cmd)[2, 3]))
 
     def step(self) -> Outcome | None:
