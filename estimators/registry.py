@@ -68,8 +68,14 @@ def _plugins() -> dict[str, object]:
 
 
 def available() -> list[str]:
-    """Every name create() accepts."""
+    """Every name create() accepts (scans the installed packages' entry points: ~30-70 ms)."""
     return sorted({*BUILTIN, *_registered, *_plugins()})
+
+
+def is_available(name: str) -> bool:
+    """Whether create() accepts ``name``; the entry points are scanned only for a name that is
+    neither built in nor registered (the skill checks its estimator parameter on every run)."""
+    return isinstance(name, str) and (name in BUILTIN or name in _registered or name in _plugins())
 
 
 def create(name: str, **kwargs) -> Estimator:

@@ -142,9 +142,9 @@ def validate_parameter(name: str, value, max_descent_speed: float | None = None)
     """None if ``value`` is acceptable for blackboard parameter ``name``, else the reason.
     ``max_descent_speed``: the robot's limit (its lift joint's velocity limit)."""
     if name == "estimator":
-        from estimators import available
+        from estimators import available, is_available
 
-        if not isinstance(value, str) or value not in available():
+        if not is_available(value):
             return f"unknown estimator {value!r}; available: {', '.join(available())}"
         return None
     if (why := check_range(name, value)) is not None:

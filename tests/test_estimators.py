@@ -293,3 +293,13 @@ def test_tiny_training_run_lowers_the_loss(recorded):
     h = res.history["test_running_mean"]
     assert res.best_test_loss < 0.7 * h[2]
     assert res.final_test_loss < h[0]
+
+
+def test_a_built_in_name_is_checked_without_scanning_the_entry_points(monkeypatch):
+    import estimators.registry as reg
+
+    scans = []
+    monkeypatch.setattr(reg, "entry_points", lambda group: scans.append(group) or [])
+    assert estimators.is_available("tactile") and estimators.is_available("pca") and not scans
+    assert not estimators.is_available("telepathy") and scans == [reg.ENTRY_POINT_GROUP]
+    assert not estimators.is_available(None) and not estimators.is_available(3)

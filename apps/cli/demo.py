@@ -44,7 +44,7 @@ def run(a: argparse.Namespace) -> int:
 
     quiet_logging()
     robot, sensor = load_profiles(a)
-    if a.estimator not in estimators.available():
+    if not estimators.is_available(a.estimator):
         raise UserError(f"argument --estimator: unknown estimator {a.estimator!r}; available: {', '.join(estimators.available())}")
     try:
         lib = load_objects(a.objects_file)

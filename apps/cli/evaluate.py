@@ -46,7 +46,7 @@ def run(a: argparse.Namespace) -> int:
     quiet_logging()
     robot, sensor = load_profiles(a)
     methods = [m.strip() for m in a.methods.split(",") if m.strip()]
-    unknown = [m for m in methods if m not in estimators.available()]
+    unknown = [m for m in methods if not estimators.is_available(m)]
     if unknown or not methods:
         raise UserError(f"argument --methods: unknown method(s) {unknown or a.methods!r}; available: {', '.join(estimators.available())}")
     try:

@@ -38,7 +38,7 @@ def run(a: argparse.Namespace) -> int:
 
     quiet_logging()
     _, sensor = load_profiles(a)
-    if a.estimator not in estimators.available():
+    if not estimators.is_available(a.estimator):
         raise UserError(f"argument --estimator: unknown estimator {a.estimator!r}; available: {', '.join(estimators.available())}")
     out = out_dir(a.out)
     from sim_harness.campaign import CampaignSetup, run_campaign
