@@ -6,7 +6,7 @@ a real robot's buffered message does not) and inside the executor (planning, whi
 simulation and on a worker thread on a robot). What is left is what the tree and the behaviours
 cost the tick thread. Budget (DESIGN.md): < 0.2 ms per tick.
 
-    .venv/bin/python bench/bench_phase_ticks.py [--episodes 6] [--json]
+    .venv/bin/python bench/bench_phase_ticks.py [--episodes 6] [--robot tiago|panda] [--json]   # ~40 s
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class _Clock:
         return timed
 
 
-def measure(episodes: int) -> dict:
+def measure(episodes: int, robot: str = "tiago") -> dict:
     clock, ticks, planning, phase = _Clock(), defaultdict(list), defaultdict(list), ["?"]
     saved = {(cls, n): cls.__dict__.get(n) for cls, n in
              [*((PybulletRobot, n) for n in ROBOT_CALLS), (InlineExecutor, "submit"), (PhaseBehaviour, "tick"),
@@ -81,11 +81,11 @@ def measure(episodes: int) -> dict:
 
     InlineExecutor.submit, PhaseBehaviour.tick, py_trees.behaviour.Behaviour.tick_once = timed_submit, phase_tick, timed_tick_once
     try:
-        lib, poses = load_objects(), evaluation_arm_poses(load_robot_profile("tiago"))
+        lib, poses = load_objects(), evaluation_arm_poses(load_robot_profile(robot))
         outcomes = []
         for i in range(episodes):
             name, theta = CASES[i % len(CASES)]
-            res, h = run_episode(None, lib[name], poses[i % len(poses)], InHandPose(np.radians(theta)), seed=i)
+            res, h = run_episode(None, lib[name], poses[i % len(poses)], InHandPose(np.radians(theta)), seed=i, robot=robot)
             h.world.close()
             outcomes.append(f"{name} {theta:+d} deg: {'placed' if res.success else res.failure_code}")
     finally:
@@ -106,11 +106,12 @@ def measure(episodes: int) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=6)
+    ap.add_argument("--robot", default="tiago", help="robot profile (tiago, panda or a YAML file)")
     ap.add_argument("--json", action="store_true", help="one JSON object instead of the table")
     a = ap.parse_args(argv)
     if a.episodes < 1:
         ap.error("argument --episodes: must be >= 1")
-    out = measure(a.episodes)
+    out = measure(a.episodes, a.robot)
     if a.json:
         print(json.dumps(out))
         return 0

@@ -235,6 +235,76 @@ def test_an_invalid_stream_during_the_descent_stops_the_robot(fault, code):
     assert robot.stops > stops and robot.traj is None and robot.opened_at is None
 
 
+class _Deferred(InlineExecutor):
+    """A planning thread that finishes only when the test says so (``finish()``)."""
+
+    def __init__(self):
+        self.pending = []
+
+    def submit(self, fn, /, *args, **kwargs):
+        from concurrent.futures import Future
+
+        f = Future()
+        self.pending.append((f, fn, args, kwargs))
+        return f
+
+    def finish(self):
+        for f, fn, args, kwargs in self.pending:
+            try:
+                f.set_result(fn(*args, **kwargs))
+            except Exception as exc:
+                f.set_exception(exc)
+        self.pending = []
+
+
+@pytest.mark.parametrize("plan_fails", [False, True])
+def test_the_descent_is_planned_off_the_tick_and_starts_when_planned(plan_fails, monkeypatch):
+    """On a robot the descent's plan (a Cartesian line on an arm: 50-230 ms) runs on the planning
+    thread: meanwhile the phase keeps ticking and checking the streams with the arm still; the move
+    starts at the first tick after the plan arrives; a planning error then fails with its code."""
+    robot = FakeRobot(contact_height=CONTACT)
+    root = build(robot)
+    lower = next(n for n in root.iterate() if n.name == "LowerUntilContact")
+    lower.executor = deferred = _Deferred()
+    if plan_fails:
+        import place_skill.behaviours.descent as descent
+
+        def no_line(*a, **k):
+            raise IKNotConvergedError("no IK for the descent line", 0.02)
+        monkeypatch.setattr(descent, "descent_plan", no_line)
+    for _ in range(400):
+        root.tick_once()
+        robot.advance(0.01)
+        if deferred.pending:
+            break
+    assert deferred.pending and len(robot.executed) == 1  # the alignment ran; the descent waits for its plan
+    for _ in range(5):
+        root.tick_once()
+        robot.advance(0.01)
+    assert root.status is Status.RUNNING and len(robot.executed) == 1 and lower.status is Status.RUNNING
+    robot.tactile_on = False  # the streams are checked while waiting
+    root.tick_once()
+    assert root.status is Status.FAILURE and error().code == "sensor_dropout" and error().phase == "lower"
+    robot.tactile_on = True
+    BB.clear()
+    root = build(robot := FakeRobot(contact_height=CONTACT))
+    lower = next(n for n in root.iterate() if n.name == "LowerUntilContact")
+    lower.executor = deferred = _Deferred()
+    while not deferred.pending:
+        root.tick_once()
+        robot.advance(0.01)
+    root.tick_once()
+    deferred.finish()
+    if plan_fails:
+        assert tick_until_done(root, robot, max_ticks=5) is Status.FAILURE
+        assert error().code == "ik_failed" and error().phase == "lower" and len(robot.executed) == 1
+    else:
+        root.tick_once()
+        assert len(robot.executed) == 2  # planned: the descent starts on this tick
+        # every later plan (the confirming press) arrives a tick after it was asked for
+        assert tick_until_done(root, robot, on_tick=lambda _: deferred.finish()) is Status.SUCCESS, error()
+
+
 def test_a_tactile_glitch_during_the_descent_is_not_a_contact():
     """Noise and spikes on the pads move no force: no stop, no release, the descent goes on."""
     robot = FakeRobot(contact_height=CONTACT)
