@@ -8,6 +8,8 @@ The robot's facts (URDF, joints, limits) come from a robot profile (``place_skil
 
 from __future__ import annotations
 
+import copy
+
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -120,6 +122,14 @@ class RobotModel:
             T = (T_GW * self.data.oMf[self.model.getFrameId(link)]).homogeneous
             pts.append(corners @ T[:3, :3].T + T[:3, 3])
         return np.vstack(pts)
+
+    def with_own_data(self) -> RobotModel:
+        """This model with a Pinocchio Data of its own, for planning on another thread while this
+        one computes poses: Pinocchio's algorithms write into their Data (the Model is only read),
+        and two threads sharing one Data can read each other's configuration's poses."""
+        twin = copy.copy(self)
+        twin.data = self.model.createData()
+        return twin
 
     def _check(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float).reshape(-1)

@@ -383,3 +383,18 @@ def test_a_trajectorys_position_is_its_samples_q(model, arm_poses, rng):
         assert np.array_equal(traj.position(t), q_t)
     assert np.array_equal(traj.sample(traj.duration + 1)[1], np.zeros(8))
     assert np.array_equal(traj.sample(-1.0)[1], traj.velocities[0])
+
+
+def test_a_twin_with_its_own_data_plans_alike_and_leaves_the_models_data_alone(model, arm_poses):
+    """Plans run on the executor's thread with such a twin while the tick thread computes poses."""
+    from motion.descent import descent_plan
+
+    q0, q1 = np.asarray(arm_poses[0].q, dtype=float), np.asarray(arm_poses[1].q, dtype=float)
+    twin = model.with_own_data()
+    assert twin.data is not model.data and twin.model is model.model
+    model.tcp_pose(q0)
+    before = model.data.oMi[model.model.njoints - 1].homogeneous
+    assert np.array_equal(twin.tcp_pose(q1), model.with_own_data().tcp_pose(q1))
+    assert np.array_equal(model.data.oMi[model.model.njoints - 1].homogeneous, before)  # untouched by the twin
+    a, b = descent_plan(twin, q1, 0.05, 0.03), descent_plan(model, q1, 0.05, 0.03)
+    assert np.array_equal(a.positions, b.positions) and np.array_equal(a.times, b.times)

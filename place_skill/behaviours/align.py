@@ -65,7 +65,7 @@ class AlignObject(PhaseBehaviour):
         self._estimator = est = self.trusted_estimator()
         self._needs_mocap = bool(est is not None and est.needs_mocap)
         self._future = self.executor.submit(
-            plan_alignment, self.robot.kinematics, q, e.z_p_G, self._options(), self.placing_configurations
+            plan_alignment, self.robot.kinematics.with_own_data(), q, e.z_p_G, self._options(), self.placing_configurations
         )
 
     def _options(self) -> AlignmentOptions:

@@ -99,7 +99,7 @@ class Descent:
         """Plan the move on the phase's executor and start it once planned: at once with the
         simulator's inline executor; on a robot's planning thread a Cartesian line (an arm without a
         lift joint) takes 50-230 ms, which must not hold up the tick (bench/bench_phase_ticks.py)."""
-        self._plan: Future | None = self.phase.executor.submit(descent_plan, self.robot.kinematics, q, travel, speed)
+        self._plan: Future | None = self.phase.executor.submit(descent_plan, self.robot.kinematics.with_own_data(), q, travel, speed)
         self._start_planned()
 
     def _start_planned(self) -> bool:

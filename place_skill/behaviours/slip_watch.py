@@ -11,8 +11,9 @@ trusted one, at most ``SLIP_MAX_GAP`` s earlier. Comparing with the descent's fi
 misfired: under the realistic pads the network's estimate of a cylinder that did not move (its
 tilt stayed 1.6-1.8 deg) drifted by 1.28 rad over 1.25 s, through two unsteady windows. A window
 that is not ``ok`` (e.g. one spanning the slip itself) decides nothing; after a longer gap the
-next trusted window starts the comparison afresh. Cost: one window estimate (about 1.5 ms with
-the tactile network) every 25 ticks; the other ticks only store the frame (the gripper's
+next trusted window starts the comparison afresh. Cost: one window estimate every 25 ticks (the
+whole window and its halves: three network passes, 5.7 ms with the tactile network on the
+2026-12-22 host, in the tick: docs/design.md 25); the other ticks only store the frame (the gripper's
 orientation and the motion capture, which the estimate takes from the newest frame only, are
 read at the check).
 """
