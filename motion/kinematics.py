@@ -9,7 +9,6 @@ The robot's facts (URDF, joints, limits) come from a robot profile (``place_skil
 from __future__ import annotations
 
 import copy
-
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
