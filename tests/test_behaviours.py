@@ -305,6 +305,40 @@ def test_the_descent_is_planned_off_the_tick_and_starts_when_planned(plan_fails,
         assert tick_until_done(root, robot, on_tick=lambda _: deferred.finish()) is Status.SUCCESS, error()
 
 
+@pytest.mark.parametrize("plan_fails", [False, True])
+def test_the_release_plans_its_moves_off_the_tick(plan_fails, monkeypatch):
+    """The release's unloading, re-seat and retreat are planned on the planning thread too: while a
+    plan is pending the phase holds (never SUCCESS before its retreat ran); a planning error fails
+    with its code, the gripper as it was."""
+    robot = FakeRobot(contact_height=CONTACT)
+    root = build(robot)
+    release = next(n for n in root.iterate() if n.name == "ReleaseAndRetract")
+    release.executor = deferred = _Deferred()
+    if plan_fails:
+        import place_skill.behaviours.release as rel
+
+        def no_plan(*a, **k):
+            raise IKNotConvergedError("no upward line", 0.02)
+        monkeypatch.setattr(rel, "retreat_plan", no_plan)
+    held, waits = [], 0
+
+    def slow_planner(root):  # each plan arrives one tick after it was asked for
+        nonlocal waits
+        if held:
+            deferred.finish()
+        held[:] = list(deferred.pending)
+        if held and release.feedback_message == "planning the next move":
+            waits += 1
+            assert robot.traj is None or robot.state.value != "running"  # holds still meanwhile
+    status = tick_until_done(root, robot, on_tick=slow_planner)
+    if plan_fails:
+        assert status is Status.FAILURE and error().code == "ik_failed" and error().phase == "release"
+        assert "no upward motion from here" in error().message and robot.opened_at is None
+    else:
+        assert status is Status.SUCCESS, error()
+        assert waits >= 2 and len(robot.executed) >= 4  # unloading and retreat waited for their plans
+
+
 def test_a_tactile_glitch_during_the_descent_is_not_a_contact():
     """Noise and spikes on the pads move no force: no stop, no release, the descent goes on."""
     robot = FakeRobot(contact_height=CONTACT)

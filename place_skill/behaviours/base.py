@@ -11,7 +11,8 @@ escapes into the tree.
 from __future__ import annotations
 
 import traceback
-from concurrent.futures import Executor
+from collections.abc import Callable
+from concurrent.futures import Executor, Future
 
 import numpy as np
 import py_trees
@@ -99,6 +100,7 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self._error: tuple[FailureCode, str] | None = None
         self._finished, self._moving = False, False
+        self._pending: Future | None = None  # a move being planned (execute_planned)
         self._t0 = self.robot.now() if self.robot is not None else 0.0
         try:
             self._start()
@@ -150,6 +152,26 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
     def execute(self, trajectory) -> None:
         self.robot.execute(trajectory)
         self._moving = True
+
+    def execute_planned(self, plan: Callable, *args) -> None:
+        """Plan a move, ``plan(kinematics, *args)``, on the executor with a twin of the robot's
+        kinematics, and execute it once planned. With the simulator's inline executor that is at
+        once, and a planning error is raised here as from a direct call; on a robot's planning
+        thread :meth:`planned` starts the move at the first tick after the plan arrives."""
+        self._pending = self.executor.submit(plan, self.robot.kinematics.with_own_data(), *args)
+        self.planned()
+
+    def planned(self) -> bool:
+        """False while a move of :meth:`execute_planned` is still being planned (the robot holds
+        still); True once it runs, or when none was asked for. Raises the planning error."""
+        f = self._pending
+        if f is None:
+            return True
+        if not f.done():
+            return False
+        self._pending = None
+        self.execute(f.result())
+        return True
 
     def await_motion(self, running: str, what: str) -> Status | None:
         """While the last trajectory runs: RUNNING (with ``running`` as feedback). When it ended:

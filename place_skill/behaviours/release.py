@@ -129,6 +129,12 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         if isinstance(got, Status):
             return got
         q, tactile, f = got
+        try:  # a move still being planned (on a robot's planning thread): hold, the streams checked
+            if not self.planned():
+                self.feedback_message = "planning the next move"
+                return Status.RUNNING
+        except MotionError as exc:
+            return self.fail(from_exception(exc), f"{self._planning}: {exc}")
         if self._stage == "unloading" and not self._stop_when(self._unloaded(tactile, f)):
             self.feedback_message = "unloading the table contact"
             return Status.RUNNING
@@ -187,6 +193,9 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
             if dist > 0 and not self._retreat(q, dist, self.config.retreat_speed):
                 return self.fail(*self._error)
             self._stage = "retracting"
+            if self._pending is not None:  # planned on a robot's planning thread: it has not started yet
+                self.feedback_message = "planning the next move"
+                return Status.RUNNING
         if self._stage == "retracting" and (why := self._not_clear()) is not None:
             return self.fail(FailureCode.GRIPPER_NOT_CLEAR, why)
         if self._moving:
@@ -248,7 +257,8 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
     def _retreat(self, q, distance: float, speed: float) -> bool:
         """Start moving G up; False (with ``_error`` set) when no such motion can be planned."""
         try:
-            self.execute(retreat_plan(self.robot.kinematics, q, distance, speed))
+            self._planning = "no upward motion from here"
+            self.execute_planned(retreat_plan, q, distance, speed)
             return True
         except MotionError as exc:
             self._error = (from_exception(exc), f"no upward motion from here: {exc}")
@@ -302,7 +312,8 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         """Start going down again by at most ``unload_travel`` at the unloading speed."""
         try:
             speed = min(self.unload_speed, self.config.retreat_speed)
-            self.execute(descent_plan(self.robot.kinematics, q, self.unload_travel, speed))
+            self._planning = "cannot go down again to re-seat the object"
+            self.execute_planned(descent_plan, q, self.unload_travel, speed)
         except MotionError as exc:
             return self.fail(from_exception(exc), f"cannot go down again to re-seat the object: {exc}")
         self.feedback_message = "re-seating the object on the table"
