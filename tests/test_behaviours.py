@@ -257,21 +257,30 @@ class _Deferred(InlineExecutor):
         self.pending = []
 
 
+def _deferred_phase(phase: str, monkeypatch, module: str, planner: str, message: str):
+    """A placing tree whose ``phase`` plans on a _Deferred executor; ``planner`` of ``module``
+    raises an IK error when ``message`` is given. (tree, robot, the phase, its executor)"""
+    robot = FakeRobot(contact_height=CONTACT)
+    root = build(robot)
+    node = next(n for n in root.iterate() if n.name == phase)
+    node.executor = deferred = _Deferred()
+    if message:
+        import importlib
+
+        def fails(*a, **k):
+            raise IKNotConvergedError(message, 0.02)
+        monkeypatch.setattr(importlib.import_module(module), planner, fails)
+    return root, robot, node, deferred
+
+
 @pytest.mark.parametrize("plan_fails", [False, True])
 def test_the_descent_is_planned_off_the_tick_and_starts_when_planned(plan_fails, monkeypatch):
     """On a robot the descent's plan (a Cartesian line on an arm: 50-230 ms) runs on the planning
     thread: meanwhile the phase keeps ticking and checking the streams with the arm still; the move
     starts at the first tick after the plan arrives; a planning error then fails with its code."""
-    robot = FakeRobot(contact_height=CONTACT)
-    root = build(robot)
-    lower = next(n for n in root.iterate() if n.name == "LowerUntilContact")
-    lower.executor = deferred = _Deferred()
-    if plan_fails:
-        import place_skill.behaviours.descent as descent
-
-        def no_line(*a, **k):
-            raise IKNotConvergedError("no IK for the descent line", 0.02)
-        monkeypatch.setattr(descent, "descent_plan", no_line)
+    fails = "no IK for the descent line" if plan_fails else ""
+    root, robot, lower, deferred = _deferred_phase("LowerUntilContact", monkeypatch, "place_skill.behaviours.descent",
+                                                   "descent_plan", fails)
     for _ in range(400):
         root.tick_once()
         robot.advance(0.01)
@@ -287,9 +296,8 @@ def test_the_descent_is_planned_off_the_tick_and_starts_when_planned(plan_fails,
     assert root.status is Status.FAILURE and error().code == "sensor_dropout" and error().phase == "lower"
     robot.tactile_on = True
     BB.clear()
-    root = build(robot := FakeRobot(contact_height=CONTACT))
-    lower = next(n for n in root.iterate() if n.name == "LowerUntilContact")
-    lower.executor = deferred = _Deferred()
+    root, robot, lower, deferred = _deferred_phase("LowerUntilContact", monkeypatch, "place_skill.behaviours.descent",
+                                                   "descent_plan", fails)
     while not deferred.pending:
         root.tick_once()
         robot.advance(0.01)
@@ -310,16 +318,8 @@ def test_the_release_plans_its_moves_off_the_tick(plan_fails, monkeypatch):
     """The release's unloading, re-seat and retreat are planned on the planning thread too: while a
     plan is pending the phase holds (never SUCCESS before its retreat ran); a planning error fails
     with its code, the gripper as it was."""
-    robot = FakeRobot(contact_height=CONTACT)
-    root = build(robot)
-    release = next(n for n in root.iterate() if n.name == "ReleaseAndRetract")
-    release.executor = deferred = _Deferred()
-    if plan_fails:
-        import place_skill.behaviours.release as rel
-
-        def no_plan(*a, **k):
-            raise IKNotConvergedError("no upward line", 0.02)
-        monkeypatch.setattr(rel, "retreat_plan", no_plan)
+    root, robot, release, deferred = _deferred_phase("ReleaseAndRetract", monkeypatch, "place_skill.behaviours.release",
+                                                     "retreat_plan", "no upward line" if plan_fails else "")
     held, waits = [], 0
 
     def slow_planner(root):  # each plan arrives one tick after it was asked for
