@@ -264,7 +264,7 @@ def _deferred_phase(phase: str, monkeypatch, module: str, planner: str, message:
     root = build(robot)
     node = next(n for n in root.iterate() if n.name == phase)
     node.executor = deferred = _Deferred()
-    if message:
+    if message:  # module and planner only matter then
         import importlib
 
         def fails(*a, **k):
@@ -311,6 +311,26 @@ def test_the_descent_is_planned_off_the_tick_and_starts_when_planned(plan_fails,
         assert len(robot.executed) == 2  # planned: the descent starts on this tick
         # every later plan (the confirming press) arrives a tick after it was asked for
         assert tick_until_done(root, robot, on_tick=lambda _: deferred.finish()) is Status.SUCCESS, error()
+
+
+def test_the_slip_watch_judges_its_window_off_the_tick(monkeypatch):
+    """The slip watch's window estimate (~6 ms) runs on the planning thread: its answer comes a
+    tick later and still stops a slip in the air."""
+    root, robot, lower, deferred = _deferred_phase("LowerUntilContact", monkeypatch, "", "", "")
+    checks = []
+    robot.theta = 0.5
+    for _ in range(400):
+        root.tick_once()
+        robot.advance(0.01)
+        checks += [p for p in deferred.pending if p[1].__name__ == "window_estimate"]
+        deferred.finish()
+        if len(robot.executed) == 2 and robot.t - robot.t0 >= 0.6:
+            break
+    assert checks, "no window estimate went to the executor"
+    robot.theta += 0.4
+    status = tick_until_done(root, robot, on_tick=lambda _: deferred.finish())
+    assert status is Status.FAILURE and error().code == "object_slipped" and "while lowering" in error().message
+    assert robot.opened_at is None and robot.state.value == "stopped"
 
 
 @pytest.mark.parametrize("plan_fails", [False, True])

@@ -92,7 +92,7 @@ class Descent:
         self.free_wrench: np.ndarray | None = None
         self.reactions: list = []  # (dF_W, dtau_W, o_W) while pressing: locate the contact
         self.slip_watch = None if slip_estimator is None else SlipWatch(slip_estimator, cfg.slip_threshold, cfg.estimate_max_jump,
-                                                                        self.robot.pad_layout)
+                                                                        self.robot.pad_layout, phase.executor)
         self._go(q, travel, self.speed)
 
     def _go(self, q: np.ndarray, travel: float, speed: float) -> None:
