@@ -100,7 +100,7 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self._error: tuple[FailureCode, str] | None = None
         self._finished, self._moving = False, False
-        self._pending: Future | None = None  # a move being planned (execute_planned)
+        self._pending: tuple[Future, Callable | None] | None = None  # a move being planned (execute_planned)
         self._t0 = self.robot.now() if self.robot is not None else 0.0
         try:
             self._start()
@@ -153,24 +153,28 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         self.robot.execute(trajectory)
         self._moving = True
 
-    def execute_planned(self, plan: Callable, *args) -> None:
+    def execute_planned(self, plan: Callable, *args, then: Callable | None = None) -> None:
         """Plan a move, ``plan(kinematics, *args)``, on the executor with a twin of the robot's
-        kinematics, and execute it once planned. With the simulator's inline executor that is at
-        once, and a planning error is raised here as from a direct call; on a robot's planning
-        thread :meth:`planned` starts the move at the first tick after the plan arrives."""
-        self._pending = self.executor.submit(plan, self.robot.kinematics.with_own_data(), *args)
+        kinematics, and execute it once planned, then call ``then(trajectory)``. With the
+        simulator's inline executor that is at once, and a planning error is raised here as from a
+        direct call; on a robot's planning thread :meth:`planned` starts the move at the first
+        tick after the plan arrives."""
+        self._pending = (self.executor.submit(plan, self.robot.kinematics.with_own_data(), *args), then)
         self.planned()
 
     def planned(self) -> bool:
         """False while a move of :meth:`execute_planned` is still being planned (the robot holds
         still); True once it runs, or when none was asked for. Raises the planning error."""
-        f = self._pending
-        if f is None:
+        if self._pending is None:
             return True
+        f, then = self._pending
         if not f.done():
             return False
         self._pending = None
-        self.execute(f.result())
+        trajectory = f.result()
+        self.execute(trajectory)
+        if then is not None:
+            then(trajectory)
         return True
 
     def await_motion(self, running: str, what: str) -> Status | None:

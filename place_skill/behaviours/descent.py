@@ -26,7 +26,6 @@ newtons (measured: left pad -0.4 sigma, right +4.4 sigma at 0.7 N): hence the pr
 
 from __future__ import annotations
 
-from concurrent.futures import Future
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,24 +95,15 @@ class Descent:
         self._go(q, travel, self.speed)
 
     def _go(self, q: np.ndarray, travel: float, speed: float) -> None:
-        """Plan the move on the phase's executor and start it once planned: at once with the
-        simulator's inline executor; on a robot's planning thread a Cartesian line (an arm without a
-        lift joint) takes 50-230 ms, which must not hold up the tick (bench/bench_phase_ticks.py)."""
-        self._plan: Future | None = self.phase.executor.submit(descent_plan, self.robot.kinematics.with_own_data(), q, travel, speed)
-        self._start_planned()
+        """Plan the move on the phase's executor and start it once planned
+        (``PhaseBehaviour.execute_planned``): at once with the simulator's inline executor; on a
+        robot's planning thread a Cartesian line (an arm without a lift joint) takes 50-230 ms,
+        which must not hold up the tick (bench/bench_phase_ticks.py)."""
+        self.phase.execute_planned(descent_plan, q, travel, speed, then=self._started)
 
-    def _start_planned(self) -> bool:
-        """Start the planned move if its planning is done; True once it runs. A planning error is
-        raised here, into the phase, which codes it."""
-        if self._plan is None:
-            return True
-        if not self._plan.done():
-            return False
-        plan, self._plan = self._plan, None
-        self.traj = plan.result()
-        self.phase.execute(self.traj)
-        self.t_start = self.robot.now()
-        return True
+    def _started(self, traj) -> None:
+        """The planned move runs: the tracking error follows it from now."""
+        self.traj, self.t_start = traj, self.robot.now()
 
     def _tracking_error(self, T_WG: np.ndarray) -> float:
         """m by which G (at ``T_WG`` now) is above where the descent commands it now (0 when on
@@ -136,7 +126,7 @@ class Descent:
         wrench = r.wrench() if r.has_wrench else None
         if r.has_wrench and (refusal := self.wrench_guard.check(wrench, now)) is not None:
             return self._end(code=refusal.code, message=f"{refusal.reason} during the descent")
-        if self._plan is not None and not self._start_planned():
+        if not self.phase.planned():
             return None  # held still while the next move is planned: the streams are checked, nothing else
         if wrench is not None:
             wrench = np.asarray(wrench, dtype=float)
