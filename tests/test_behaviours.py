@@ -333,6 +333,62 @@ def test_the_slip_watch_judges_its_window_off_the_tick(monkeypatch):
     assert robot.opened_at is None and robot.state.value == "stopped"
 
 
+def test_the_estimate_is_made_off_the_tick_and_the_arm_waits_for_it(monkeypatch):
+    """The window estimate at the estimate's end (three network passes, ~6 ms) runs on the planning
+    thread: the phase holds meanwhile, the streams checked, and nothing moves before it is in."""
+    root, robot, estimate, deferred = _deferred_phase("EstimatePlacingNormal", monkeypatch, "", "", "")
+    for _ in range(200):
+        root.tick_once()
+        robot.advance(0.01)
+        if deferred.pending:
+            break
+    assert deferred.pending and deferred.pending[0][1].__name__ == "window_estimate"
+    for _ in range(3):
+        root.tick_once()
+        robot.advance(0.01)
+    assert estimate.status is Status.RUNNING and estimate.feedback_message == "estimating" and not robot.executed
+    deferred.finish()
+    root.tick_once()
+    assert estimate.status is Status.SUCCESS and read(NS, "estimate").ok
+    BB.clear()
+    root, robot, estimate, deferred = _deferred_phase("EstimatePlacingNormal", monkeypatch, "", "", "")
+    while not deferred.pending:
+        root.tick_once()
+        robot.advance(0.01)
+    robot.tactile_on = False  # a stream lost while the estimate is made
+    root.tick_once()
+    robot.advance(0.01)
+    deferred.finish()
+    assert tick_until_done(root, robot, max_ticks=200) is Status.FAILURE
+    assert error().phase == "estimate" and error().code == "sensor_dropout" and not robot.executed
+
+
+@pytest.mark.parametrize("slips", [False, True])
+def test_the_alignments_slip_check_is_made_off_the_tick(slips, monkeypatch):
+    """The alignment's slip check (a window estimate on the settled frames) runs on the planning
+    thread too: the phase holds still until it is in and still fails a slip before the descent."""
+    root, robot, align, deferred = _deferred_phase("AlignObject", monkeypatch, "", "", "")
+    checks, held = [], []
+
+    def one_tick_late(_):
+        if held:
+            deferred.finish()
+        held[:] = list(deferred.pending)
+        if align.feedback_message == "checking for a slip":
+            checks.append(len(robot.executed) == 1 and robot.state is not MotionState.RUNNING)
+        if slips and len(robot.executed) == 1 and robot.theta == 0.5:
+            robot.theta += 0.6  # the object turns in the hand while the arm turns it upright
+
+    robot.theta = 0.5
+    status = tick_until_done(root, robot, on_tick=one_tick_late)
+    assert checks and all(checks)  # waited, the arm still, nothing else executed meanwhile
+    if slips:
+        assert status is Status.FAILURE and error().code == "object_slipped" and error().phase == "align"
+        assert len(robot.executed) == 1
+    else:
+        assert status is Status.SUCCESS, error()
+
+
 @pytest.mark.parametrize("plan_fails", [False, True])
 def test_the_release_plans_its_moves_off_the_tick(plan_fails, monkeypatch):
     """The release's unloading, re-seat and retreat are planned on the planning thread too: while a
@@ -731,7 +787,8 @@ def test_verify_turns_back_before_the_hand_meets_the_table():
     assert HAND_CLEARANCE - 0.002 < robot.hand_low < HAND_CLEARANCE + 0.004  # close to the table, not onto it
 
 
-def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch):
+@pytest.mark.parametrize("late", [False, True])
+def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch, late):
     """The first way runs the arm into its joint limits after 0.1 rad (pivot IK out of reach, as
     recorded in pybullet at 0.3 rad errors); the face lies the other way and must still be found.
     The second way failing too keeps its motion code."""
@@ -753,13 +810,61 @@ def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch):
     blocked = "first"
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=-1)
     root = build(robot, verify_contact=True, pivot_speed=0.6)
-    assert tick_until_done(root, robot) is Status.SUCCESS, error()
+    on_tick = _verify_plans_a_tick_late(root)[1] if late else None  # the planning error arrives a tick late
+    assert tick_until_done(root, robot, on_tick=on_tick) is Status.SUCCESS, error()
     assert result().contact_tilts[0] == pytest.approx(0.3, abs=0.03)
     blocked = "second"  # now the face's way is blocked at 0.1 rad: ik_failed, held, not released
     robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=-1)
     root = build(robot, verify_contact=True, pivot_speed=0.6)
-    assert tick_until_done(root, robot) is Status.FAILURE
+    on_tick = _verify_plans_a_tick_late(root)[1] if late else None
+    assert tick_until_done(root, robot, on_tick=on_tick) is Status.FAILURE
     assert error().code.value == "ik_failed" and error().phase == "verify" and robot.opened_at is None
+
+
+def _verify_plans_a_tick_late(root):
+    """Give VerifyAndCorrect a _Deferred executor whose plans arrive one tick after they were asked
+    for; returns (the executor, an ``on_tick`` that does that and records, per tick spent waiting,
+    whether the robot held still)."""
+    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    verify.executor = deferred = _Deferred()
+    held, waits = [], []
+
+    def on_tick(_):
+        if held:
+            deferred.finish()
+        held[:] = list(deferred.pending)
+        if held and verify.feedback_message == "planning the next move":
+            robot = verify.robot
+            waits.append(robot.traj is None or robot.state is not MotionState.RUNNING)
+    return waits, on_tick
+
+
+def test_verify_plans_its_moves_off_the_tick_and_pivots_a_tilt_flat():
+    """On a robot verify's press, slides and pivot chunks (tens of ms each on an arm: single ticks
+    of 31-53 ms before) are planned on the planning thread: the phase holds still meanwhile, the
+    streams checked, and measures the same tilt as when every plan is at once."""
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.12)
+    root = build(robot, verify_contact=True)
+    waits, on_tick = _verify_plans_a_tick_late(root)
+    assert tick_until_done(root, robot, on_tick=on_tick) is Status.SUCCESS, error()
+    r = result()
+    assert r.corrections == 1 and r.contact_tilts[0] == pytest.approx(0.12, abs=0.02) and r.residual_tilt == 0.0
+    assert len(waits) >= 5 and all(waits)  # press, two slides, pivot chunks: each waited, the arm still
+    BB.clear()
+    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.12)
+    root = build(robot, verify_contact=True)
+    waits, on_tick = _verify_plans_a_tick_late(root)
+    for _ in range(6000):  # the streams are checked while a plan is pending
+        root.tick_once()
+        on_tick(root)
+        if waits and len(waits) > 3:
+            break
+        robot.advance(0.01)
+    robot.advance(0.01)
+    robot.wrench_on = False
+    root.tick_once()
+    assert root.status is Status.FAILURE and error().phase == "verify" and error().code == "sensor_dropout"
+    assert robot.opened_at is None
 
 
 def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True):

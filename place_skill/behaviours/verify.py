@@ -25,6 +25,8 @@ there is no contact point: the contact is passed on unverified (``residual_tilt`
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future
 
 import numpy as np
 from py_trees.common import Status
@@ -90,6 +92,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._reactions: list = []
         self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
         self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
+        self._planning: tuple[Future, Callable, Callable | None] | None = None  # a move being planned (_plan)
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
         self._skip = not bool(self.param("verify_contact")) and self.result().strategy != "probe"
@@ -145,6 +148,44 @@ class VerifyAndCorrect(PhaseBehaviour):
         self.feedback_message = "contact flat" if residual == 0.0 else why
         return Status.SUCCESS
 
+    def _plan(self, plan: Callable, *args, then: Callable, failed: Callable | None = None) -> Status:
+        """Plan a move, ``plan(kinematics, *args)``, on the phase's executor with a twin of the
+        robot's kinematics (a pivot chunk or a slide: tens of ms on an arm), the arm standing still
+        meanwhile, the streams checked. When it arrives, ``then(plan's result, q, wrench)`` of that
+        tick goes on (it starts the move), or ``failed(exception, q, wrench)`` for a planning error
+        (re-raised without one: the phase fails with its code). With the simulator's inline
+        executor that is at once, within this tick."""
+        self._planning = (self.executor.submit(plan, self.robot.kinematics.with_own_data(), *args), then, failed)
+        return self._arrived(*self._frame)
+
+    def _arrived(self, q: np.ndarray, wrench: np.ndarray) -> Status:
+        """RUNNING while the move of :meth:`_plan` is planned; else what its continuation says."""
+        f, then, failed = self._planning
+        if not f.done():
+            self.feedback_message = "planning the next move"
+            return Status.RUNNING
+        self._planning = None
+        try:
+            result = f.result()
+        except Exception as exc:
+            if failed is None:
+                raise
+            return failed(exc, q, wrench)
+        return then(result, q, wrench)
+
+    def _moves(self, message: str, stage: str | None = None, **state) -> Callable:
+        """A continuation of :meth:`_plan` that executes the planned trajectory, enters ``stage``
+        (if given), sets the attributes ``state`` and reports ``message``."""
+        def start(trajectory, q, wrench) -> Status:
+            self.execute(trajectory)
+            if stage is not None:
+                self._stage = stage
+            for k, v in state.items():
+                setattr(self, k, v)
+            self.feedback_message = message
+            return Status.RUNNING
+        return start
+
     # -- stages -------------------------------------------------------------------------------
     def _step(self) -> Status:
         if self._skip:
@@ -156,6 +197,9 @@ class VerifyAndCorrect(PhaseBehaviour):
         if isinstance(got, Status):
             return got
         q, wrench = got
+        self._frame = (q, wrench)
+        if self._planning is not None:
+            return self._arrived(q, wrench)
         if self._stage == "measure":
             return self._measure(q, wrench)
         if self._stage == "wiggle":
@@ -181,23 +225,17 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self.fail(FailureCode.MOTION_FAILED, f"contact slide {state.value}: {why}")
         if self._slide_back is not None:
             back, self._slide_back = self._slide_back, None
-            if (line := self._slide(q, back, (2 * WIGGLE, WIGGLE))) is not None:
-                self.execute(line)
-                return Status.RUNNING
+            return self._plan(_slide, q, (back,), (2 * WIGGLE, WIGGLE), then=self._slid_back)
+        return self._slid_back(None, q, wrench)
+
+    def _slid_back(self, slide, q: np.ndarray, wrench: np.ndarray) -> Status:
+        """Slide back (``slide``: (direction, trajectory)), or measure when there is none (left)."""
+        if slide is not None:
+            self.execute(slide[1])
+            return Status.RUNNING
         self._moving = False
         self._stage = "measure"
         return self._measure(q, wrench)
-
-    def _slide(self, q: np.ndarray, direction: np.ndarray, lengths: tuple[float, ...]):
-        """The first of the contact slides along ``direction`` by one of ``lengths`` (m) the arm can
-        make, or None (a slide is only there to turn the friction round: an arm pose where its IK
-        does not converge fails nothing; without a slide, cuboid trial 7 failed ik_failed, measured)."""
-        for length in lengths:
-            try:
-                return cartesian_line(self.robot.kinematics, q, direction, length, WIGGLE_SPEED)
-            except MotionError:
-                continue
-        return None
 
     def _measure(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         """Press gently to MEASURE_FORCE while collecting the reaction, locate P, start a pivot."""
@@ -208,8 +246,9 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self.fail(FailureCode.NO_TABLE_CONTACT, "lost the table while measuring the contact")
         if dload > -MEASURE_FORCE and (not self._pressing or state is MotionState.RUNNING):
             if not self._pressing:
-                self.execute(descent_plan(self.robot.kinematics, q, PRESS_TRAVEL, self._press_speed()))
                 self._pressing = True
+                return self._plan(descent_plan, q, PRESS_TRAVEL, self._press_speed(),
+                                  then=self._moves("pressing to measure the contact"))
             self.feedback_message = "pressing to measure the contact"
             return Status.RUNNING
         self.robot.stop()
@@ -224,12 +263,20 @@ class VerifyAndCorrect(PhaseBehaviour):
             T = gripper_pose(self.robot, q)
             x_h = np.cross(T[:3, 1], [0.0, 0.0, 1.0])
             x_h = x_h / max(np.linalg.norm(x_h), 1e-9)
-            for d in (x_h, -x_h):
-                if (line := self._slide(q, d, (WIGGLE,))) is not None:
-                    self._stage, self._slide_back = "wiggle", -d
-                    self.execute(line)
-                    return Status.RUNNING
-            # neither way can the arm slide here: the height rests on the prior alone
+            return self._plan(_slide, q, (x_h, -x_h), (WIGGLE,), then=self._slid_out)
+        return self._pressed(q, dload)
+
+    def _slid_out(self, slide, q: np.ndarray, wrench: np.ndarray) -> Status:
+        """Start the slide out (``slide``: (direction, trajectory)); without one (neither way can
+        the arm slide here) the contact's height rests on the prior alone."""
+        if slide is None:
+            return self._pressed(q, self._dload(q, wrench))
+        self._stage, self._slide_back = "wiggle", -slide[0]
+        self.execute(slide[1])
+        return Status.RUNNING
+
+    def _pressed(self, q: np.ndarray, dload: float) -> Status:
+        """The press (and its slides) done: locate P and start (or resume) the pivot."""
         P = self._locate(self._reactions, q)
         self._press, self._reactions = self._reactions, []
         if P is None:
@@ -276,24 +323,26 @@ class VerifyAndCorrect(PhaseBehaviour):
                 self._first_cut = "the hand"
             return self._sense_spent(q, sense, rise, "the hand would come within "
                                      f"{HAND_CLEARANCE * 1000:.0f} mm of the table")
-        try:
-            traj = pivot_path(self.robot.kinematics, q, self._P0, sense * self._n, chunk, self.config.pivot_speed,
+
+        def plan(kinematics, q, P, axis):
+            return pivot_path(kinematics, q, P, axis, chunk, self.config.pivot_speed,
                               step=chunk / 2, min_angle=chunk / 2, rise=rise)
-        except MotionError as exc:  # the arm cannot turn on this way (joint limits): try the other
-            if sense > 0:
-                self._first_cut = "the arm"
-                return self._sense_spent(q, sense, rise, f"the arm could not turn on: {exc}")
-            if self._first_cut is not None:
-                return self._return_to_contact(q, f"the arm could not turn on: {exc}")
-            return self.fail(from_exception(exc), f"corrective pivot not possible: {exc}")
-        except ValueError as exc:
-            return self.fail(FailureCode.INTERNAL_ERROR, f"corrective pivot not possible: {exc}")
-        self._P0 = self._P0 + np.array([0.0, 0.0, rise])  # the turn goes on about the raised point
-        self._sense, self._budget = sense, budget - chunk
-        self.execute(traj)
-        self._stage = "pivoting"
-        self.feedback_message = "pivoting about the contact"
-        return Status.RUNNING
+
+        def failed(exc: Exception, q: np.ndarray, wrench: np.ndarray) -> Status:
+            if isinstance(exc, MotionError):  # the arm cannot turn on this way (joint limits): try the other
+                if sense > 0:
+                    self._first_cut = "the arm"
+                    return self._sense_spent(q, sense, rise, f"the arm could not turn on: {exc}")
+                if self._first_cut is not None:
+                    return self._return_to_contact(q, f"the arm could not turn on: {exc}")
+                return self.fail(from_exception(exc), f"corrective pivot not possible: {exc}")
+            if isinstance(exc, ValueError):
+                return self.fail(FailureCode.INTERNAL_ERROR, f"corrective pivot not possible: {exc}")
+            raise exc
+
+        return self._plan(plan, q, self._P0, sense * self._n, failed=failed,
+                          then=self._moves("pivoting about the contact", "pivoting", _sense=sense, _budget=budget - chunk,
+                                           _P0=self._P0 + np.array([0.0, 0.0, rise])))  # on about the raised point
 
     def _next_chunk(self, q: np.ndarray, dload: float) -> Status:
         """After a chunk: regulate the table force towards MEASURE_FORCE by raising or lowering the
@@ -331,15 +380,18 @@ class VerifyAndCorrect(PhaseBehaviour):
         axis, angle = rotation_to_axis_angle(R)
         if angle < 1e-3:
             return self._done(None, self._why_unverified)
-        try:
-            traj = pivot_path(self.robot.kinematics, q, self._P0, -axis, angle, self.config.pivot_speed,
+
+        def plan(kinematics, q, P, axis):
+            return pivot_path(kinematics, q, P, axis, angle, self.config.pivot_speed,
                               step=PIVOT_CHUNK / 2, min_angle=angle)
-        except MotionError as exc:
+
+        def failed(exc: Exception, q: np.ndarray, wrench: np.ndarray) -> Status:
+            if not isinstance(exc, MotionError):
+                raise exc
             return self.fail(from_exception(exc), f"cannot turn back to the contact's orientation: {exc}")
-        self.execute(traj)
-        self._stage = "return"
-        self.feedback_message = "no face within reach: turning back to the contact's orientation"
-        return Status.RUNNING
+
+        return self._plan(plan, q, self._P0, -axis, failed=failed,
+                          then=self._moves("no face within reach: turning back to the contact's orientation", "return"))
 
     def _returning(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         dload = self._dload(q, wrench)
@@ -461,9 +513,9 @@ class VerifyAndCorrect(PhaseBehaviour):
             self.result().contact_tilts.append(float(turned))
             return self._done(0.0)
         if lifted:  # back to the table, slowly, against the same free-air references; then turn on
-            self.execute(descent_plan(self.robot.kinematics, q, RELOWER_TRAVEL, self._press_speed()))
-            self._stage, self._pressing, self._resume = "measure", True, (self._sense, self._budget)
-            return Status.RUNNING
+            return self._plan(descent_plan, q, RELOWER_TRAVEL, self._press_speed(),
+                              then=self._moves("lowering the object onto the table again", "measure", _pressing=True,
+                                               _resume=(self._sense, self._budget)))
         if state is MotionState.DONE:
             return self._next_chunk(q, dload)
         return self.fail(FailureCode.MOTION_FAILED, f"pivot {state.value}: {why}")
@@ -477,10 +529,8 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _ease(self, q: np.ndarray) -> Status:
         """Raise G slowly until the table force is back at MEASURE_FORCE, then measure."""
         self._eased = True
-        self.execute(retreat_plan(self.robot.kinematics, q, PRESS_TRAVEL, self._press_speed()))
-        self._stage = "unload"
-        self.feedback_message = "easing the press to locate the contact"
-        return Status.RUNNING
+        return self._plan(retreat_plan, q, PRESS_TRAVEL, self._press_speed(),
+                          then=self._moves("easing the press to locate the contact", "unload"))
 
     def _unloading(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         self._reactions.append(self._reaction(q, wrench))
@@ -510,3 +560,17 @@ class VerifyAndCorrect(PhaseBehaviour):
         R = gripper_pose(self.robot, q)[:3, :3] @ self._R0.T
         axis, angle = rotation_to_axis_angle(R)
         return bool(angle > 1e-3 and axis @ -self._n > 0)
+
+
+def _slide(kinematics, q: np.ndarray, directions: tuple[np.ndarray, ...], lengths: tuple[float, ...]):
+    """(direction, trajectory) of the first contact slide along one of ``directions`` (W, unit) by
+    one of ``lengths`` (m) that the arm can make, or None (a slide is only there to turn the
+    friction round: an arm pose where its IK does not converge fails nothing; without a slide,
+    cuboid trial 7 failed ik_failed, measured)."""
+    for direction in directions:
+        for length in lengths:
+            try:
+                return direction, cartesian_line(kinematics, q, direction, length, WIGGLE_SPEED)
+            except MotionError:
+                continue
+    return None
