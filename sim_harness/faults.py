@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motion.rotation import axis_angle
+from place_skill.executor import InlineExecutor
 from sim_harness.world import R_to_quat, p
 
 PHASE_NAMES = {"estimate": "EstimatePlacingNormal", "align": "AlignObject", "lower": "LowerUntilContact",
@@ -203,12 +204,18 @@ class StuckJoint(Fault):
         harness.robot._stuck_value = None
 
 
-class _FailingExecutor:
+class _FailingExecutor(InlineExecutor):
+    """Fails every motion plan (a submission whose first argument is the robot's kinematics) with
+    an IK error; runs anything else (the phases' window estimates) at once."""
+
     def submit(self, fn, /, *args, **kwargs):
         from concurrent.futures import Future
 
         from motion.errors import IKNotConvergedError
+        from motion.kinematics import RobotModel
 
+        if not (args and isinstance(args[0], RobotModel)):
+            return super().submit(fn, *args, **kwargs)
         f: Future = Future()
         f.set_exception(IKNotConvergedError("injected IK failure", 1.0))
         return f

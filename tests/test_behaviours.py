@@ -168,6 +168,21 @@ def test_ik_failure_is_reported_with_its_code(monkeypatch):
     assert error().code.value == "ik_failed" and "0.4" in error().message and robot.executed == []
 
 
+def test_the_fault_campaigns_planner_fault_fails_the_motion_plans_not_the_window_estimates():
+    """The campaign's ``ik_failure`` fault fails every plan submitted with the robot's kinematics;
+    the window estimates, on the same executor since they left the tick, still run."""
+    from sim_harness.faults import _FailingExecutor
+
+    robot = FakeRobot(theta=0.5)
+    root = build(robot)
+    for node in root.iterate():
+        if hasattr(node, "phase") and hasattr(node, "executor"):
+            node.executor = _FailingExecutor()
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "ik_failed" and error().phase == "align" and robot.executed == []
+    assert read(NS, "estimate").ok
+
+
 def test_no_table_contact_within_max_travel_stops_and_never_releases():
     robot = FakeRobot(contact_height=None)
     root = build(robot, max_travel=0.05)
