@@ -169,18 +169,21 @@ def test_ik_failure_is_reported_with_its_code(monkeypatch):
 
 
 def test_the_fault_campaigns_planner_fault_fails_the_motion_plans_not_the_window_estimates():
-    """The campaign's ``ik_failure`` fault fails every plan submitted with the robot's kinematics;
-    the window estimates, on the same executor since they left the tick, still run."""
+    """The campaign's ``ik_failure`` fault fails every plan submitted with the robot's kinematics
+    (the tree then fails ``ik_failed`` at its first plan, held); the slip watch's window
+    estimates, which share the phase's executor, still run."""
     from sim_harness.faults import _FailingExecutor
 
     robot = FakeRobot(theta=0.5)
+    plan = _FailingExecutor().submit(lambda kinematics, q: q, robot.kinematics.with_own_data(), robot.q)
+    assert isinstance(plan.exception(), IKNotConvergedError)
+    assert _FailingExecutor().submit(lambda frames: len(frames), [1, 2, 3]).result() == 3
     root = build(robot)
     for node in root.iterate():
         if hasattr(node, "phase") and hasattr(node, "executor"):
             node.executor = _FailingExecutor()
     assert tick_until_done(root, robot) is Status.FAILURE
     assert error().code.value == "ik_failed" and error().phase == "align" and robot.executed == []
-    assert read(NS, "estimate").ok
 
 
 def test_no_table_contact_within_max_travel_stops_and_never_releases():
@@ -346,62 +349,6 @@ def test_the_slip_watch_judges_its_window_off_the_tick(monkeypatch):
     status = tick_until_done(root, robot, on_tick=lambda _: deferred.finish())
     assert status is Status.FAILURE and error().code == "object_slipped" and "while lowering" in error().message
     assert robot.opened_at is None and robot.state.value == "stopped"
-
-
-def test_the_estimate_is_made_off_the_tick_and_the_arm_waits_for_it(monkeypatch):
-    """The window estimate at the estimate's end (three network passes, ~6 ms) runs on the planning
-    thread: the phase holds meanwhile, the streams checked, and nothing moves before it is in."""
-    root, robot, estimate, deferred = _deferred_phase("EstimatePlacingNormal", monkeypatch, "", "", "")
-    for _ in range(200):
-        root.tick_once()
-        robot.advance(0.01)
-        if deferred.pending:
-            break
-    assert deferred.pending and deferred.pending[0][1].__name__ == "window_estimate"
-    for _ in range(3):
-        root.tick_once()
-        robot.advance(0.01)
-    assert estimate.status is Status.RUNNING and estimate.feedback_message == "estimating" and not robot.executed
-    deferred.finish()
-    root.tick_once()
-    assert estimate.status is Status.SUCCESS and read(NS, "estimate").ok
-    BB.clear()
-    root, robot, estimate, deferred = _deferred_phase("EstimatePlacingNormal", monkeypatch, "", "", "")
-    while not deferred.pending:
-        root.tick_once()
-        robot.advance(0.01)
-    robot.tactile_on = False  # a stream lost while the estimate is made
-    root.tick_once()
-    robot.advance(0.01)
-    deferred.finish()
-    assert tick_until_done(root, robot, max_ticks=200) is Status.FAILURE
-    assert error().phase == "estimate" and error().code == "sensor_dropout" and not robot.executed
-
-
-@pytest.mark.parametrize("slips", [False, True])
-def test_the_alignments_slip_check_is_made_off_the_tick(slips, monkeypatch):
-    """The alignment's slip check (a window estimate on the settled frames) runs on the planning
-    thread too: the phase holds still until it is in and still fails a slip before the descent."""
-    root, robot, align, deferred = _deferred_phase("AlignObject", monkeypatch, "", "", "")
-    checks, held = [], []
-
-    def one_tick_late(_):
-        if held:
-            deferred.finish()
-        held[:] = list(deferred.pending)
-        if align.feedback_message == "checking for a slip":
-            checks.append(len(robot.executed) == 1 and robot.state is not MotionState.RUNNING)
-        if slips and len(robot.executed) == 1 and robot.theta == 0.5:
-            robot.theta += 0.6  # the object turns in the hand while the arm turns it upright
-
-    robot.theta = 0.5
-    status = tick_until_done(root, robot, on_tick=one_tick_late)
-    assert checks and all(checks)  # waited, the arm still, nothing else executed meanwhile
-    if slips:
-        assert status is Status.FAILURE and error().code == "object_slipped" and error().phase == "align"
-        assert len(robot.executed) == 1
-    else:
-        assert status is Status.SUCCESS, error()
 
 
 @pytest.mark.parametrize("plan_fails", [False, True])

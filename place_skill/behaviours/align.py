@@ -50,7 +50,6 @@ class AlignObject(PhaseBehaviour):
         self._after: list[Observation] = []
         self._tactile_guard, self._wrench_guard = self.guards()
         self._force_ref: float | None = None
-        self._rechecking: Future | None = None  # the slip check's window estimate, on the executor
         if self.result().strategy == "probe":
             self._skip = True
             return
@@ -120,8 +119,6 @@ class AlignObject(PhaseBehaviour):
         if self.robot.now() - self._done_at < self.config.settle_time or not self._after:
             self.feedback_message = "settling"
             return Status.RUNNING
-        if self._rechecking is not None:
-            return self._slip_judged()
         T = gripper_pose(self.robot)
         err = float(np.arccos(np.clip((T[:3, :3] @ self._z_p_G) @ Z, -1, 1)))
         if err > self.config.alignment_tolerance:
@@ -129,30 +126,17 @@ class AlignObject(PhaseBehaviour):
         return self._check_slip()
 
     def _check_slip(self) -> Status:
-        """Re-estimate on the settling window (on the executor: ~6 ms for the tactile network); a
-        moved placing normal (in G) is a slip."""
+        """Re-estimate on the settling window; a moved placing normal (in G) is a slip."""
+        e = self.get("estimate")
         est = self._estimator
         self.slip_angle = None
         usable = [o for o in self._after if est is None or not est.needs_mocap or o.mocap_R_WO is not None]
         if est is not None and len(usable) >= 3:
-            self._rechecking = self.executor.submit(window_estimate, est, usable, self.config.estimate_max_jump)
-            return self._slip_judged()
-        return self._aligned()
-
-    def _slip_judged(self) -> Status:
-        """RUNNING (the streams still checked, the arm still) until the slip check's estimate is in;
-        then the slip judged (at once with the simulator's inline executor)."""
-        if not self._rechecking.done():
-            self.feedback_message = "checking for a slip"
-            return Status.RUNNING
-        again = self._rechecking.result()
-        if again.ok:
-            self.slip_angle = float(np.arccos(np.clip(again.z_p_G @ self.get("estimate").z_p_G, -1.0, 1.0)))
-            if self.slip_angle > self.config.slip_threshold:
-                return self.fail(FailureCode.OBJECT_SLIPPED,
-                                 f"the placing normal moved by {self.slip_angle:.2f} rad in the hand during the alignment (> {self.config.slip_threshold})")
-        return self._aligned()
-
-    def _aligned(self) -> Status:
+            again = window_estimate(est, usable, self.config.estimate_max_jump)
+            if again.ok:
+                self.slip_angle = float(np.arccos(np.clip(again.z_p_G @ e.z_p_G, -1.0, 1.0)))
+                if self.slip_angle > self.config.slip_threshold:
+                    return self.fail(FailureCode.OBJECT_SLIPPED,
+                                     f"the placing normal moved by {self.slip_angle:.2f} rad in the hand during the alignment (> {self.config.slip_threshold})")
         self.feedback_message = f"aligned ({self._plan.angle:.3f} rad turn)"
         return Status.SUCCESS

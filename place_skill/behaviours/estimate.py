@@ -9,8 +9,6 @@ and the verify phase finds the placing face by touch); otherwise it fails with t
 
 from __future__ import annotations
 
-from concurrent.futures import Future
-
 import numpy as np
 from py_trees.common import Status
 
@@ -55,7 +53,6 @@ class EstimatePlacingNormal(PhaseBehaviour):
         self._tactile_guard, self._wrench_guard = self.guards()
         self._est = None
         self._waiting = ""
-        self._estimating: Future | None = None  # the window estimate, on the executor
         for k in BLACKBOARD_PARAMETERS:  # every parameter, before anything moves
             if (why := validate_parameter(k, self.param(k), self._max_descent_speed())) is not None:
                 self._error = (FailureCode.UNKNOWN_ESTIMATOR if k == "estimator" else FailureCode.BAD_PARAMETER, why)
@@ -91,8 +88,6 @@ class EstimatePlacingNormal(PhaseBehaviour):
             refusal = self._wrench_guard.check(wrench, now)
             if refusal is not None and (est.needs_wrench or refusal.code is not FailureCode.SENSOR_DROPOUT):
                 return self._wait(refusal.reason) if refusal.code is FailureCode.SENSOR_DROPOUT else self.refuse(refusal)
-        if self._estimating is not None:  # the window is estimated (on a robot's planning thread): hold
-            return self._estimated()
         mocap = self.robot.mocap() if est.needs_mocap else None
         if est.needs_mocap and mocap is None:
             return self._wait("no motion-capture data")
@@ -102,18 +97,7 @@ class EstimatePlacingNormal(PhaseBehaviour):
         if len(self._window) < MIN_WINDOW_FRAMES or span < self.config.estimate_window - 1e-9:
             self.feedback_message = f"collecting frames ({len(self._window)})"
             return Status.RUNNING
-        self._estimating = self.executor.submit(window_estimate, est, list(self._window), self.config.estimate_max_jump)
-        return self._estimated()
-
-    def _estimated(self) -> Status:
-        """RUNNING (the streams checked) until the window's estimate (the median of its frames and of
-        its halves: three estimator passes, ~6 ms for the tactile network) comes from the executor,
-        then its conclusion; at once with the simulator's inline executor. An estimator's exception
-        is raised here (the phase fails ``internal_error``)."""
-        if not self._estimating.done():
-            self.feedback_message = "estimating"
-            return Status.RUNNING
-        return self._conclude(self._estimating.result())
+        return self._conclude(window_estimate(est, self._window, self.config.estimate_max_jump))
 
     def _conclude(self, e) -> Status:
         self.blackboard.set("estimate", e)
