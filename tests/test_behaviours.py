@@ -291,6 +291,29 @@ def _deferred_phase(phase: str, monkeypatch, module: str, planner: str, message:
     return root, robot, node, deferred
 
 
+def _a_tick_late(node):
+    """Make ``node``'s plans arrive one tick after they were asked for (on a _Deferred executor,
+    given one unless it has one). Returns (waits, on_tick): ``on_tick`` finishes the plans of the
+    tick before and appends to ``waits``, per tick that ``node`` spent waiting for a plan, whether
+    the robot held still."""
+    if not isinstance(node.executor, _Deferred):
+        node.executor = _Deferred()
+    deferred, held, waits = node.executor, [], []
+
+    def on_tick(_):
+        if held:
+            deferred.finish()
+        held[:] = list(deferred.pending)
+        if held and node.feedback_message == "planning the next move":
+            waits.append(node.robot.traj is None or node.robot.state is not MotionState.RUNNING)
+    return waits, on_tick
+
+
+def _verify_plans_a_tick_late(root):
+    """:func:`_a_tick_late` for the tree's VerifyAndCorrect."""
+    return _a_tick_late(next(n for n in root.iterate() if n.name == "VerifyAndCorrect"))
+
+
 @pytest.mark.parametrize("plan_fails", [False, True])
 def test_the_descent_is_planned_off_the_tick_and_starts_when_planned(plan_fails, monkeypatch):
     """On a robot the descent's plan (a Cartesian line on an arm: 50-230 ms) runs on the planning
@@ -358,23 +381,15 @@ def test_the_release_plans_its_moves_off_the_tick(plan_fails, monkeypatch):
     with its code, the gripper as it was."""
     root, robot, release, deferred = _deferred_phase("ReleaseAndRetract", monkeypatch, "place_skill.behaviours.release",
                                                      "retreat_plan", "no upward line" if plan_fails else "")
-    held, waits = [], 0
-
-    def slow_planner(root):  # each plan arrives one tick after it was asked for
-        nonlocal waits
-        if held:
-            deferred.finish()
-        held[:] = list(deferred.pending)
-        if held and release.feedback_message == "planning the next move":
-            waits += 1
-            assert robot.traj is None or robot.state.value != "running"  # holds still meanwhile
+    waits, slow_planner = _a_tick_late(release)  # each plan arrives one tick after it was asked for
     status = tick_until_done(root, robot, on_tick=slow_planner)
+    assert all(waits)  # holds still meanwhile
     if plan_fails:
         assert status is Status.FAILURE and error().code == "ik_failed" and error().phase == "release"
         assert "no upward motion from here" in error().message and robot.opened_at is None
     else:
         assert status is Status.SUCCESS, error()
-        assert waits >= 2 and len(robot.executed) >= 4  # unloading and retreat waited for their plans
+        assert len(waits) >= 2 and len(robot.executed) >= 4  # unloading and retreat waited for their plans
 
 
 def test_a_tactile_glitch_during_the_descent_is_not_a_contact():
@@ -781,24 +796,6 @@ def test_verify_turns_the_other_way_when_the_arm_cannot_turn_on(monkeypatch, lat
     on_tick = _verify_plans_a_tick_late(root)[1] if late else None
     assert tick_until_done(root, robot, on_tick=on_tick) is Status.FAILURE
     assert error().code.value == "ik_failed" and error().phase == "verify" and robot.opened_at is None
-
-
-def _verify_plans_a_tick_late(root):
-    """Give VerifyAndCorrect a _Deferred executor whose plans arrive one tick after they were asked
-    for; returns (the executor, an ``on_tick`` that does that and records, per tick spent waiting,
-    whether the robot held still)."""
-    verify = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
-    verify.executor = deferred = _Deferred()
-    held, waits = [], []
-
-    def on_tick(_):
-        if held:
-            deferred.finish()
-        held[:] = list(deferred.pending)
-        if held and verify.feedback_message == "planning the next move":
-            robot = verify.robot
-            waits.append(robot.traj is None or robot.state is not MotionState.RUNNING)
-    return waits, on_tick
 
 
 def test_verify_plans_its_moves_off_the_tick_and_pivots_a_tilt_flat():

@@ -100,7 +100,7 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self._error: tuple[FailureCode, str] | None = None
         self._finished, self._moving = False, False
-        self._pending: tuple[Future, Callable | None] | None = None  # a move being planned (execute_planned)
+        self._pending: tuple[Future, Callable, Callable | None] | None = None  # a plan on the executor (submit_plan)
         self._t0 = self.robot.now() if self.robot is not None else 0.0
         try:
             self._start()
@@ -153,13 +153,37 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         self.robot.execute(trajectory)
         self._moving = True
 
+    def submit_plan(self, plan: Callable, *args, then: Callable, failed: Callable | None = None) -> None:
+        """Plan, ``plan(kinematics, *args)``, on the executor with a twin of the robot's kinematics
+        (its own Pinocchio data: the tick thread goes on computing poses). :meth:`deliver_plan`
+        hands the result to ``then`` once it has arrived (at once with the simulator's inline
+        executor, on a robot's planning thread a tick or more later)."""
+        self._pending = (self.executor.submit(plan, self.robot.kinematics.with_own_data(), *args), then, failed)
+
+    def deliver_plan(self, *context):
+        """The arrived plan's continuation: ``then(result, *context)``, or ``failed(exception,
+        *context)`` for a planning error (raised here without ``failed``); what it returns.
+        Call it once ``self._pending[0].done()``."""
+        f, then, failed = self._pending
+        self._pending = None
+        try:
+            result = f.result()
+        except Exception as exc:
+            if failed is None:
+                raise
+            return failed(exc, *context)
+        return then(result, *context)
+
     def execute_planned(self, plan: Callable, *args, then: Callable | None = None) -> None:
-        """Plan a move, ``plan(kinematics, *args)``, on the executor with a twin of the robot's
-        kinematics, and execute it once planned, then call ``then(trajectory)``. With the
-        simulator's inline executor that is at once, and a planning error is raised here as from a
-        direct call; on a robot's planning thread :meth:`planned` starts the move at the first
-        tick after the plan arrives."""
-        self._pending = (self.executor.submit(plan, self.robot.kinematics.with_own_data(), *args), then)
+        """Plan a move (:meth:`submit_plan`) and execute it once planned, then call
+        ``then(trajectory)``. With the simulator's inline executor that is at once, and a planning
+        error is raised here as from a direct call; on a robot's planning thread :meth:`planned`
+        starts the move at the first tick after the plan arrives."""
+        def start(trajectory) -> None:
+            self.execute(trajectory)
+            if then is not None:
+                then(trajectory)
+        self.submit_plan(plan, *args, then=start)
         self.planned()
 
     def planned(self) -> bool:
@@ -167,14 +191,9 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         still); True once it runs, or when none was asked for. Raises the planning error."""
         if self._pending is None:
             return True
-        f, then = self._pending
-        if not f.done():
+        if not self._pending[0].done():
             return False
-        self._pending = None
-        trajectory = f.result()
-        self.execute(trajectory)
-        if then is not None:
-            then(trajectory)
+        self.deliver_plan()
         return True
 
     def await_motion(self, running: str, what: str) -> Status | None:

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
-from concurrent.futures import Future
 
 import numpy as np
 from py_trees.common import Status
@@ -92,7 +91,6 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._reactions: list = []
         self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
         self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
-        self._planning: tuple[Future, Callable, Callable | None] | None = None  # a move being planned (_plan)
         self._tactile_guard, self._wrench_guard = self.guards()
         self.contact = self.get("contact")
         self._skip = not bool(self.param("verify_contact")) and self.result().strategy != "probe"
@@ -149,39 +147,28 @@ class VerifyAndCorrect(PhaseBehaviour):
         return Status.SUCCESS
 
     def _plan(self, plan: Callable, *args, then: Callable, failed: Callable | None = None) -> Status:
-        """Plan a move, ``plan(kinematics, *args)``, on the phase's executor with a twin of the
-        robot's kinematics (a pivot chunk or a slide: tens of ms on an arm), the arm standing still
-        meanwhile, the streams checked. When it arrives, ``then(plan's result, q, wrench)`` of that
-        tick goes on (it starts the move), or ``failed(exception, q, wrench)`` for a planning error
-        (re-raised without one: the phase fails with its code). With the simulator's inline
-        executor that is at once, within this tick."""
-        self._planning = (self.executor.submit(plan, self.robot.kinematics.with_own_data(), *args), then, failed)
+        """Plan a move (``PhaseBehaviour.submit_plan``: a pivot chunk or a slide is tens of ms on
+        an arm), the arm standing still meanwhile, the streams checked. When it arrives,
+        ``then(plan's result, q, wrench)`` of that tick goes on (it starts the move), or
+        ``failed(exception, q, wrench)`` for a planning error (re-raised without one: the phase
+        fails with its code). With the simulator's inline executor that is at once, in this tick."""
+        self.submit_plan(plan, *args, then=then, failed=failed)
         return self._arrived(*self._frame)
 
     def _arrived(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         """RUNNING while the move of :meth:`_plan` is planned; else what its continuation says."""
-        f, then, failed = self._planning
-        if not f.done():
+        if not self._pending[0].done():
             self.feedback_message = "planning the next move"
             return Status.RUNNING
-        self._planning = None
-        try:
-            result = f.result()
-        except Exception as exc:
-            if failed is None:
-                raise
-            return failed(exc, q, wrench)
-        return then(result, q, wrench)
+        return self.deliver_plan(q, wrench)
 
-    def _moves(self, message: str, stage: str | None = None, **state) -> Callable:
+    def _moves(self, message: str, stage: str | None = None) -> Callable:
         """A continuation of :meth:`_plan` that executes the planned trajectory, enters ``stage``
-        (if given), sets the attributes ``state`` and reports ``message``."""
+        (if given) and reports ``message``."""
         def start(trajectory, q, wrench) -> Status:
             self.execute(trajectory)
             if stage is not None:
                 self._stage = stage
-            for k, v in state.items():
-                setattr(self, k, v)
             self.feedback_message = message
             return Status.RUNNING
         return start
@@ -197,8 +184,8 @@ class VerifyAndCorrect(PhaseBehaviour):
         if isinstance(got, Status):
             return got
         q, wrench = got
-        self._frame = (q, wrench)
-        if self._planning is not None:
+        self._frame = (q, wrench)  # the tick's, for a plan's continuation (_plan)
+        if self._pending is not None:
             return self._arrived(q, wrench)
         if self._stage == "measure":
             return self._measure(q, wrench)
@@ -340,9 +327,12 @@ class VerifyAndCorrect(PhaseBehaviour):
                 return self.fail(FailureCode.INTERNAL_ERROR, f"corrective pivot not possible: {exc}")
             raise exc
 
-        return self._plan(plan, q, self._P0, sense * self._n, failed=failed,
-                          then=self._moves("pivoting about the contact", "pivoting", _sense=sense, _budget=budget - chunk,
-                                           _P0=self._P0 + np.array([0.0, 0.0, rise])))  # on about the raised point
+        def started(trajectory, q: np.ndarray, wrench: np.ndarray) -> Status:
+            self._P0 = self._P0 + np.array([0.0, 0.0, rise])  # the turn goes on about the raised point
+            self._sense, self._budget = sense, budget - chunk
+            return self._moves("pivoting about the contact", "pivoting")(trajectory, q, wrench)
+
+        return self._plan(plan, q, self._P0, sense * self._n, then=started, failed=failed)
 
     def _next_chunk(self, q: np.ndarray, dload: float) -> Status:
         """After a chunk: regulate the table force towards MEASURE_FORCE by raising or lowering the
@@ -513,9 +503,11 @@ class VerifyAndCorrect(PhaseBehaviour):
             self.result().contact_tilts.append(float(turned))
             return self._done(0.0)
         if lifted:  # back to the table, slowly, against the same free-air references; then turn on
-            return self._plan(descent_plan, q, RELOWER_TRAVEL, self._press_speed(),
-                              then=self._moves("lowering the object onto the table again", "measure", _pressing=True,
-                                               _resume=(self._sense, self._budget)))
+            def relowering(trajectory, q: np.ndarray, wrench: np.ndarray) -> Status:
+                self._pressing, self._resume = True, (self._sense, self._budget)
+                return self._moves("lowering the object onto the table again", "measure")(trajectory, q, wrench)
+
+            return self._plan(descent_plan, q, RELOWER_TRAVEL, self._press_speed(), then=relowering)
         if state is MotionState.DONE:
             return self._next_chunk(q, dload)
         return self.fail(FailureCode.MOTION_FAILED, f"pivot {state.value}: {why}")
