@@ -25,12 +25,19 @@ def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
 
 
+def rotation_angle(R: np.ndarray) -> float:
+    """The angle (rad, in [0, pi]) of :func:`rotation_to_axis_angle`, without its axis (a few us
+    instead of ~25: the trace and clip on floats, the same IEEE operations as numpy's)."""
+    c = (R[0, 0] + R[1, 1] + R[2, 2] - 1.0) / 2.0
+    angle = float(np.arccos(min(max(c, -1.0), 1.0)))
+    return 0.0 if angle < 1e-9 else angle
+
+
 def rotation_to_axis_angle(R: np.ndarray) -> tuple[np.ndarray, float]:
     """Inverse of :func:`axis_angle`; angle in [0, pi]. Identity gives axis +z, angle 0."""
     R = np.asarray(R, dtype=float)
-    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(c))
-    if angle < 1e-9:
+    angle = rotation_angle(R)
+    if angle == 0.0:
         return Z.copy(), 0.0
     if np.pi - angle < 1e-6:
         # axis from the symmetric part: R = 2 a a^T - I
@@ -40,6 +47,14 @@ def rotation_to_axis_angle(R: np.ndarray) -> tuple[np.ndarray, float]:
         return a / np.linalg.norm(a), angle
     a = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * np.sin(angle))
     return a / np.linalg.norm(a), angle
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors: bit for bit ``np.cross`` (the same products and differences), at a
+    fifth of its cost on single vectors."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def slerp(R0: np.ndarray, R1: np.ndarray, s: float) -> np.ndarray:

@@ -21,8 +21,10 @@ from motion.rotation import (
     angular_error,
     axis_angle,
     corrective_rotation,
+    cross3,
     is_rotation,
     normal_error,
+    rotation_angle,
     rotation_to_axis_angle,
 )
 from motion.trajectory import JointTrajectory, time_parameterise
@@ -46,6 +48,21 @@ def test_corrective_rotation_aligns_placing_normal_with_table_normal(zp, ax, a):
     # the paper's angle: arccos(z_p^G . z_s^G)
     _, ang = rotation_to_axis_angle(R)
     assert ang == pytest.approx(np.arccos(np.clip(zp @ (R_WG.T @ Z), -1, 1)), abs=1e-6)
+
+
+def test_the_scalar_cross_product_and_rotation_angle_equal_numpys_bit_for_bit():
+    """The tick's cheap forms (verify's pivot reads them every frame) against np.cross and the
+    axis-angle's own angle, including angles at 0 and pi and matrices off SO(3) by rounding."""
+    rng = np.random.default_rng(0)
+    for i in range(3000):
+        a, b = rng.standard_normal(3) * 10.0 ** rng.integers(-6, 4), rng.standard_normal(3)
+        assert np.cross(a, b).tobytes() == cross3(a, b).tobytes()
+        t = (0.0, 1e-10, 1e-8, np.pi, np.pi - 1e-7)[i % 5] if i % 3 == 0 else rng.uniform(0, np.pi)
+        R = axis_angle(rng.standard_normal(3), t) + (rng.standard_normal((3, 3)) * 1e-9 if i % 7 == 0 else 0.0)
+        angle = rotation_to_axis_angle(R)[1]
+        assert rotation_angle(R) == angle and rotation_angle(R.T) == rotation_to_axis_angle(R.T)[1]
+        ref = float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))  # the formula before
+        assert angle == (0.0 if ref < 1e-9 else ref)
 
 
 @settings(max_examples=100, deadline=None)

@@ -34,11 +34,11 @@ from motion.descent import cartesian_line, descent_plan, retreat_plan
 from motion.errors import MotionError
 from motion.hand_geometry import lowest_point
 from motion.pivot import pivot_path, pivot_pose
-from motion.rotation import Z, rotation_to_axis_angle
+from motion.rotation import Z, cross3, rotation_angle, rotation_to_axis_angle
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.contact_point import MIN_FORCE, ContactFit, reaction
 from place_skill.errors import FailureCode, from_exception
-from place_skill.robot import MotionState, gripper_pose
+from place_skill.robot import MotionState
 
 LIFT_OFF = 0.3  # N: a load this close to the free-air one means the object has left the table
 MEASURE_FORCE = 4.0  # N of table force at which the contact point is measured and the pivot runs
@@ -92,6 +92,8 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
         self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
         self._tactile_guard, self._wrench_guard = self.guards()
+        self._tick_q: np.ndarray | None = None  # this tick's joint positions (see _tcp)
+        self._tick_poses: list[np.ndarray | None] = [None, None]
         self.contact = self.get("contact")
         self._skip = not bool(self.param("verify_contact")) and self.result().strategy != "probe"
         if not self._skip and self.contact is None:
@@ -110,15 +112,31 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self.refuse(refusal)
         return q, np.asarray(wrench, dtype=float)
 
+    def _tcp(self, q: np.ndarray) -> np.ndarray:
+        """T_WG at q (read-only). The tick's configuration's pose is computed once: a pivoting
+        tick reads it five times (the load, the turn, the reaction, the shift, the refit)."""
+        if q is not self._tick_q:
+            return self.robot.kinematics.tcp_pose(q)
+        if self._tick_poses[0] is None:
+            self._tick_poses[0] = _read_only(self.robot.kinematics.tcp_pose(q))
+        return self._tick_poses[0]
+
+    def _wrist(self, q: np.ndarray) -> np.ndarray:
+        """T_W,wrist at q (read-only), the tick's computed once (see :meth:`_tcp`)."""
+        if q is not self._tick_q:
+            return self.robot.kinematics.wrist_pose(q)
+        if self._tick_poses[1] is None:
+            self._tick_poses[1] = _read_only(self.robot.kinematics.wrist_pose(q))
+        return self._tick_poses[1]
+
     def _reaction(self, q: np.ndarray, wrench: np.ndarray):
         """The table's reaction in G (force, torque about the wrist origin, that origin in G)."""
-        m = self.robot.kinematics
-        T = m.tcp_pose(q)
-        return reaction(wrench, self.contact.free_wrench, T[:3, :3].T @ (m.wrist_pose(q)[:3, 3] - T[:3, 3]))
+        T = self._tcp(q)
+        return reaction(wrench, self.contact.free_wrench, T[:3, :3].T @ (self._wrist(q)[:3, 3] - T[:3, 3]))
 
     def _dload(self, q: np.ndarray, wrench: np.ndarray) -> float:
         """N the wrist's load changed since free air: minus the table force."""
-        return self.load(wrench, q) - (self.contact.weight or 0.0)
+        return self.load(wrench, q, self._tcp(q)[:3, :3]) - (self.contact.weight or 0.0)
 
     def _press_speed(self) -> float:
         """m/s of every slow vertical move at the contact (press, re-lower, easing)."""
@@ -135,7 +153,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         return self._solve(fit, q, 0.5 if self._table_z is None else TABLE_PRIOR_WEIGHT)
 
     def _solve(self, fit: ContactFit, q: np.ndarray, weight: float) -> np.ndarray | None:
-        T = gripper_pose(self.robot, q)
+        T = self._tcp(q)
         below = -PIVOT_DEPTH if self._table_z is None else self._table_z - T[2, 3]
         P_G = fit.solve(below, T[:3, :3].T @ np.array([0.0, 0.0, 1.0]), weight)
         return None if P_G is None else T[:3, :3] @ P_G + T[:3, 3]
@@ -185,6 +203,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             return got
         q, wrench = got
         self._frame = (q, wrench)  # the tick's, for a plan's continuation (_plan)
+        self._tick_q, self._tick_poses = q, [None, None]  # its poses, once computed (_tcp, _wrist)
         if self._pending is not None:
             return self._arrived(q, wrench)
         if self._stage == "measure":
@@ -247,7 +266,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self._ease(q)
         if not self._wiggled:  # turn the friction round: a short slide each way pins the contact's height
             self._wiggled = True
-            T = gripper_pose(self.robot, q)
+            T = self._tcp(q)
             x_h = np.cross(T[:3, 1], [0.0, 0.0, 1.0])
             x_h = x_h / max(np.linalg.norm(x_h), 1e-9)
             return self._plan(_slide, q, (x_h, -x_h), (WIGGLE,), then=self._slid_out)
@@ -282,7 +301,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             if budget <= 1e-6:
                 return self._sense_spent(q, sense, rise)
             return self._pivot(q, sense, budget, rise)
-        T = gripper_pose(self.robot, q)
+        T = self._tcp(q)
         # pivot about the horizontal grasp axis through P (an estimate's error is a turn about y_G:
         # the networks and line fits estimate the axis in the pad plane), G's side first
         n = T[:3, 1] - T[2, 1] * Z
@@ -366,7 +385,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         contact failed ``tilt_uncorrected`` with G's side cut at once by the hand, measured)."""
         self._why_unverified = (f"no face landed ({why}; G's side cut short by {self._first_cut}): "
                                 "passed on unverified at the contact's orientation")
-        R = gripper_pose(self.robot, q)[:3, :3] @ self._R0.T
+        R = self._tcp(q)[:3, :3] @ self._R0.T
         axis, angle = rotation_to_axis_angle(R)
         if angle < 1e-3:
             return self._done(None, self._why_unverified)
@@ -407,7 +426,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         pts = self.robot.kinematics.hand_points
         if not len(pts):
             return True
-        T = gripper_pose(self.robot, q)
+        T = self._tcp(q)
         T_end = pivot_pose(T, self._P0, sense * self._n, chunk)
         T_end[2, 3] += rise
         low = lowest_point(T_end, pts)
@@ -415,7 +434,7 @@ class VerifyAndCorrect(PhaseBehaviour):
 
     def _turned(self, q: np.ndarray) -> float:
         """rad between G now and G at the contact."""
-        return rotation_to_axis_angle(self._R0.T @ gripper_pose(self.robot, q)[:3, :3])[1]
+        return rotation_angle(self._R0.T @ self._tcp(q)[:3, :3])
 
     def _shift(self, q: np.ndarray, wrench: np.ndarray) -> float | None:
         """How far (m) the reaction's centre lies from P towards the side the pivot lowers: its
@@ -427,14 +446,14 @@ class VerifyAndCorrect(PhaseBehaviour):
         friction of half the normal force into a 5 mm false shift, measured)."""
         frame = self._reaction(q, wrench)
         self._track(frame)
-        T = gripper_pose(self.robot, q)
+        T = self._tcp(q)
         R = T[:3, :3]
         dF, dtau, o = (R @ v for v in frame)  # in W axes, o relative to G
         if abs(dF[2]) < MIN_FORCE:
             return None
         fit = self._solve(self._track_fit, q, 0.05) if self._tracked > 2 * (LANDED_FRAMES + 1) else None
         P = (self._P0 if fit is None else fit) - T[:3, 3]  # relative to G, W axes
-        tau_P = dtau - np.cross(P - o, dF)
+        tau_P = dtau - cross3(P - o, dF)
         # a vertical push -f z at P + s v gives tau_P = s f (z x v) = s f n; along n (= y_G) the
         # contact may slide freely: only the component about n counts
         return self._sense * float(tau_P @ self._n) / -dF[2]
@@ -448,8 +467,10 @@ class VerifyAndCorrect(PhaseBehaviour):
             return None
         if len(self._baseline) < BASELINE_FRAMES:
             self._baseline.append(self._sense * shift)
+            if len(self._baseline) == BASELINE_FRAMES:
+                self._baseline_mean = float(np.mean(self._baseline))
             return None
-        base = self._sense * float(np.mean(self._baseline))
+        base = self._sense * self._baseline_mean
         return shift - base if base > BASELINE_NOISE else shift
 
     def _start_track(self) -> None:
@@ -549,9 +570,15 @@ class VerifyAndCorrect(PhaseBehaviour):
 
     def _passed_start(self, q: np.ndarray) -> bool:
         """On the way back: has G turned past its orientation at the contact (about -n)?"""
-        R = gripper_pose(self.robot, q)[:3, :3] @ self._R0.T
+        R = self._tcp(q)[:3, :3] @ self._R0.T
         axis, angle = rotation_to_axis_angle(R)
         return bool(angle > 1e-3 and axis @ -self._n > 0)
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a``, made read-only (a pose shared by a tick's readers must not be changed by one)."""
+    a.flags.writeable = False
+    return a
 
 
 def _slide(kinematics, q: np.ndarray, directions: tuple[np.ndarray, ...], lengths: tuple[float, ...]):
