@@ -16,6 +16,16 @@ class PerturbedEstimator(Estimator):
         super().__init__(base.layout)
         self.name = f"{base.name}+perturbed{self.angle:+.4f}"
         self.needs_tactile, self.needs_wrench, self.needs_mocap = base.needs_tactile, base.needs_wrench, base.needs_mocap
+        self._coarse: PerturbedEstimator | None = None
+
+    def coarse(self) -> Estimator:
+        """The base estimator's coarse form, turned by the same angle (the re-touch asks it whether
+        the object stands; without this it asked the fine form, whose error head refuses a box
+        the table carries). Made once and kept."""
+        if self._coarse is None:
+            base = self.base.coarse()
+            self._coarse = self if base is self.base else PerturbedEstimator(base, self.angle)
+        return self._coarse
 
     def _estimate(self, obs: Observation) -> Estimate:
         e = self.base.estimate(obs)

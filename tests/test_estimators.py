@@ -303,3 +303,36 @@ def test_a_built_in_name_is_checked_without_scanning_the_entry_points(monkeypatc
     assert estimators.is_available("tactile") and estimators.is_available("pca") and not scans
     assert not estimators.is_available("telepathy") and scans == [reg.ENTRY_POINT_GROUP]
     assert not estimators.is_available(None) and not estimators.is_available(3)
+
+
+def test_a_perturbed_estimators_coarse_form_is_the_base_coarse_form_turned_alike():
+    """The harness's perturbed estimator (``--perturb``) must answer the re-touch's coarse question
+    with its base's coarse form: a fine check that refuses (the network's error head) would
+    otherwise refuse every re-gripped box of a perturbed probing run."""
+    import copy
+    import dataclasses
+
+    from sim_harness.perturb import PerturbedEstimator
+
+    class Fussy(PCAEstimator):
+        fine = True
+
+        def _estimate(self, obs):
+            e = super()._estimate(obs)
+            return dataclasses.replace(e, status=Status.LOW_CONFIDENCE, reason="fine check") if self.fine else e
+
+        def coarse(self):
+            twin = copy.copy(self)
+            twin.fine = False
+            return twin
+
+    obs = Observation(line_images(0.3), EYE)
+    p = PerturbedEstimator(Fussy(), 0.25)
+    assert p.estimate(obs).status is Status.LOW_CONFIDENCE
+    c = p.coarse()
+    assert c is p.coarse() and isinstance(c, PerturbedEstimator) and c.angle == p.angle
+    e, base = c.estimate(obs), Fussy().coarse().estimate(obs)
+    assert e.status is Status.OK and base.status is Status.OK
+    np.testing.assert_allclose(e.R_GO, axis_angle([0.0, 1.0, 0.0], 0.25) @ base.R_GO, atol=1e-12)
+    plain = PerturbedEstimator(PCAEstimator(), 0.25)  # a base without a coarse form of its own
+    assert plain.coarse() is plain
