@@ -13,6 +13,7 @@ contact point of an object held rigidly while its edge slides. A weak prior (P a
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
@@ -52,6 +53,35 @@ class ContactFit:
         d = np.asarray(prior_direction, dtype=float)
         w2 = prior_weight**2
         return np.linalg.solve(self._AtA + w2 * np.outer(d, d), self._Atb + w2 * prior_value * d)
+
+
+class LaggedFit:
+    """Reaction frames as they come, kept as a :class:`ContactFit` of all but the newest ``lag``
+    (held back: while a pivot's edge carries the load they pass through the contact point, see
+    ``VerifyAndCorrect._shift``). Each frame is added once, when it arrives or ``lag`` frames
+    later, so a fit over a press of hundreds of frames costs no tick more than another (refitting
+    them when the press ended took 3-8 ms in one tick, measured); :meth:`full` gives the fit over
+    every frame, the same sums in the same order as adding them all to a new fit."""
+
+    def __init__(self, lag: int) -> None:
+        self.lag = lag
+        self.fit = ContactFit()  # every frame but the newest ``lag``
+        self._newest: deque = deque()
+        self.count = 0  # frames added
+
+    def add(self, frame: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        self._newest.append(frame)
+        self.count += 1
+        if len(self._newest) > self.lag:
+            self.fit.add(self._newest.popleft())
+
+    def full(self) -> ContactFit:
+        """A new fit over every frame so far (this one unchanged)."""
+        out = ContactFit()
+        out._AtA, out._Atb, out.frames = self.fit._AtA.copy(), self.fit._Atb.copy(), self.fit.frames
+        for frame in self._newest:
+            out.add(frame)
+        return out
 
 
 def contact_point(frames: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], prior_value: float,

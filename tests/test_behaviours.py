@@ -1537,3 +1537,32 @@ def test_the_running_contact_fit_is_the_least_squares_over_its_frames():
     b = np.concatenate([*(t - _skew(F) @ oo for F, t, oo in frames[:-1]), [0.5 * -0.08]])
     assert np.allclose(np.linalg.lstsq(A, b, rcond=None)[0], got, atol=1e-10)
     assert ContactFit().solve(-0.08) is None
+
+
+def test_a_lagged_fit_is_the_fit_over_its_frames_bit_for_bit():
+    """LaggedFit (verify's press log, which its pivot goes on refitting) holds the newest frames back
+    from its fit and gives, at any time, the same sums as a new fit over every frame or over all but
+    the newest ``lag``: verify's contact is located without refitting the press in one tick."""
+    from place_skill.contact_point import ContactFit, LaggedFit
+
+    rng = np.random.default_rng(4)
+    frames = [(np.array([*rng.uniform(-2, 2, 2), -rng.uniform(0, 6)]), rng.standard_normal(3), rng.standard_normal(3))
+              for _ in range(60)]
+    log = LaggedFit(3)
+
+    def fresh(fs):
+        f = ContactFit()
+        for fr in fs:
+            f.add(fr)
+        return f
+
+    for n, frame in enumerate(frames, 1):
+        log.add(frame)
+        full, ref = log.full(), fresh(frames[:n])
+        assert log.count == n and full.frames == ref.frames
+        assert full._AtA.tobytes() == ref._AtA.tobytes() and full._Atb.tobytes() == ref._Atb.tobytes()
+        lagged = fresh(frames[:max(0, n - 3)])
+        assert log.fit._AtA.tobytes() == lagged._AtA.tobytes() and log.fit.frames == lagged.frames
+    before = log.fit._AtA.copy()
+    log.full().add(frames[0])  # the full fit is a copy
+    assert np.array_equal(log.fit._AtA, before)

@@ -24,7 +24,6 @@ there is no contact point: the contact is passed on unverified (``residual_tilt`
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Callable
 
 import numpy as np
@@ -36,7 +35,7 @@ from motion.hand_geometry import lowest_point
 from motion.pivot import pivot_path, pivot_pose
 from motion.rotation import Z, cross3, rotation_angle, rotation_to_axis_angle
 from place_skill.behaviours.base import PhaseBehaviour
-from place_skill.contact_point import MIN_FORCE, ContactFit, reaction
+from place_skill.contact_point import MIN_FORCE, ContactFit, LaggedFit, reaction
 from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState
 
@@ -88,7 +87,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._resume: tuple[int, float] | None = None  # (sense, rad left) of a pivot that lifted off or overloaded
         self._eased = False  # the press was eased once since the last chunk
         self._slide_back: np.ndarray | None = None  # the contact slide's way back, until it starts
-        self._reactions: list = []
+        self._reactions = LaggedFit(LANDED_FRAMES + 1)  # the reaction frames of the press (and its slides)
         self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
         self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
         self._tactile_guard, self._wrench_guard = self.guards()
@@ -142,15 +141,12 @@ class VerifyAndCorrect(PhaseBehaviour):
         """m/s of every slow vertical move at the contact (press, re-lower, easing)."""
         return min(PRESS_SPEED, float(self.param("descent_speed")))
 
-    def _locate(self, frames, q: np.ndarray) -> np.ndarray | None:
+    def _locate(self, frames: LaggedFit, q: np.ndarray) -> np.ndarray | None:
         """The contact point in W from reaction frames in G. Its height prior: PIVOT_DEPTH below G
         (weakly) at the first contact, then the table's height found there (strongly: the table
         does not move, and a press without the slide leaves the height to the prior; a re-lowered
         cuboid's was 32 mm off with the weak guess, measured, and read as a face already flat)."""
-        fit = ContactFit()
-        for frame in frames:
-            fit.add(frame)
-        return self._solve(fit, q, 0.5 if self._table_z is None else TABLE_PRIOR_WEIGHT)
+        return self._solve(frames.full(), q, 0.5 if self._table_z is None else TABLE_PRIOR_WEIGHT)
 
     def _solve(self, fit: ContactFit, q: np.ndarray, weight: float) -> np.ndarray | None:
         T = self._tcp(q)
@@ -217,7 +213,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         return self._pivoting(q, wrench)
 
     def _wiggling(self, q: np.ndarray, wrench: np.ndarray) -> Status:
-        self._reactions.append(self._reaction(q, wrench))
+        self._reactions.add(self._reaction(q, wrench))
         state, why = self.robot.motion_state()
         if -self._dload(q, wrench) > RELOCATE_LOAD:
             # sliding a face that lies flat can press it down (a cylinder: 6 -> 25 N, measured):
@@ -245,7 +241,7 @@ class VerifyAndCorrect(PhaseBehaviour):
 
     def _measure(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         """Press gently to MEASURE_FORCE while collecting the reaction, locate P, start a pivot."""
-        self._reactions.append(self._reaction(q, wrench))
+        self._reactions.add(self._reaction(q, wrench))
         dload = self._dload(q, wrench)
         state, _ = self.robot.motion_state()
         if self._pressing and state is MotionState.DONE and dload > -MEASURE_FORCE / 4:
@@ -284,7 +280,7 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _pressed(self, q: np.ndarray, dload: float) -> Status:
         """The press (and its slides) done: locate P and start (or resume) the pivot."""
         P = self._locate(self._reactions, q)
-        self._press, self._reactions = self._reactions, []
+        self._press, self._reactions = self._reactions, LaggedFit(LANDED_FRAMES + 1)
         if P is None:
             return self.fail(FailureCode.SENSOR_INVALID, "the table force at contact is too weak to locate the contact")
         if self._table_z is None:
@@ -445,13 +441,13 @@ class VerifyAndCorrect(PhaseBehaviour):
         pins P's height, which the press alone leaves uncertain: a 1 cm height error turns a
         friction of half the normal force into a 5 mm false shift, measured)."""
         frame = self._reaction(q, wrench)
-        self._track(frame)
+        self._track.add(frame)
         T = self._tcp(q)
         R = T[:3, :3]
         dF, dtau, o = (R @ v for v in frame)  # in W axes, o relative to G
         if abs(dF[2]) < MIN_FORCE:
             return None
-        fit = self._solve(self._track_fit, q, 0.05) if self._tracked > 2 * (LANDED_FRAMES + 1) else None
+        fit = self._solve(self._track.fit, q, 0.05) if self._track.count > 2 * (LANDED_FRAMES + 1) else None
         P = (self._P0 if fit is None else fit) - T[:3, 3]  # relative to G, W axes
         tau_P = dtau - cross3(P - o, dF)
         # a vertical push -f z at P + s v gives tau_P = s f (z x v) = s f n; along n (= y_G) the
@@ -474,18 +470,10 @@ class VerifyAndCorrect(PhaseBehaviour):
         return shift - base if base > BASELINE_NOISE else shift
 
     def _start_track(self) -> None:
-        """The pivot's refit of P: every frame since the press but the newest LANDED_FRAMES + 1 (see _shift)."""
-        self._track_fit, self._track_new, self._tracked = ContactFit(), deque(), 0
+        """The pivot's refit of P: every frame since the press but the newest LANDED_FRAMES + 1
+        (see _shift), going on from the press's own frames."""
+        self._track = self._press
         self._baseline: list[float] = []  # the first BASELINE_FRAMES shifts (about +n, m) about this P
-        for frame in self._press:
-            self._track(frame)
-
-    def _track(self, frame) -> None:
-        """Hold the newest LANDED_FRAMES + 1 frames back from the pivot's refit of P."""
-        self._track_new.append(frame)
-        self._tracked += 1
-        if len(self._track_new) > LANDED_FRAMES + 1:
-            self._track_fit.add(self._track_new.popleft())
 
     def _pivoting(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         dload = self._dload(q, wrench)
@@ -536,7 +524,7 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _relocate(self, q: np.ndarray) -> Status:
         """Ease the press back to MEASURE_FORCE, locate the contact again (the forces' lines at the
         table's known height) and turn on the same way."""
-        self._resume, self._reactions = (self._sense, self._budget), []
+        self._resume, self._reactions = (self._sense, self._budget), LaggedFit(LANDED_FRAMES + 1)
         return self._ease(q)
 
     def _ease(self, q: np.ndarray) -> Status:
@@ -546,7 +534,7 @@ class VerifyAndCorrect(PhaseBehaviour):
                           then=self._moves("easing the press to locate the contact", "unload"))
 
     def _unloading(self, q: np.ndarray, wrench: np.ndarray) -> Status:
-        self._reactions.append(self._reaction(q, wrench))
+        self._reactions.add(self._reaction(q, wrench))
         dload = self._dload(q, wrench)
         state, why = self.robot.motion_state()
         if dload < -MEASURE_FORCE and state is MotionState.RUNNING:
