@@ -13,6 +13,7 @@ contact point of an object held rigidly while its edge slides. A weak prior (P a
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Sequence
 
@@ -36,13 +37,18 @@ class ContactFit:
         self.frames = 0  # frames with a force of at least MIN_FORCE
 
     def add(self, frame: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
-        """One frame (dF, dtau, o): tau = (P - o) x F = -[F]x P + [F]x o."""
-        dF, dtau, o = (np.asarray(v, dtype=float) for v in frame)
-        if np.linalg.norm(dF) < MIN_FORCE:
+        """One frame (dF, dtau, o): tau = (P - o) x F = -[F]x P + [F]x o. (Written out for the
+        tick, which adds a frame each 10 ms: the norm as ``np.linalg.norm`` computes it, A = -[F]x
+        entry by entry, bit for bit the same as through ``_skew``.)"""
+        dF, dtau, o = frame
+        dF = np.asarray(dF, dtype=float)
+        if math.sqrt(dF.dot(dF)) < MIN_FORCE:
             return
-        A = -_skew(dF)
-        self._AtA += A.T @ A
-        self._Atb += A.T @ (dtau + A @ o)
+        f0, f1, f2 = float(dF[0]), float(dF[1]), float(dF[2])
+        A = np.array([[-0.0, f2, -f1], [-f2, -0.0, f0], [f1, -f0, -0.0]])
+        At = A.T
+        self._AtA += At @ A
+        self._Atb += At @ (np.asarray(dtau, dtype=float) + A @ np.asarray(o, dtype=float))
         self.frames += 1
 
     def solve(self, prior_value: float, prior_direction: np.ndarray = np.array([0.0, 0.0, 1.0]),
