@@ -22,10 +22,6 @@ import numpy as np
 MIN_FORCE = 0.3  # N: frames with a weaker reaction are not used
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 class ContactFit:
     """The least squares of :func:`contact_point` kept as running normal equations, so that a fit
     over every frame so far costs the same at the thousandth frame as at the first (a pivot
@@ -37,9 +33,9 @@ class ContactFit:
         self.frames = 0  # frames with a force of at least MIN_FORCE
 
     def add(self, frame: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
-        """One frame (dF, dtau, o): tau = (P - o) x F = -[F]x P + [F]x o. (Written out for the
-        tick, which adds a frame each 10 ms: the norm as ``np.linalg.norm`` computes it, A = -[F]x
-        entry by entry, bit for bit the same as through ``_skew``.)"""
+        """One frame (dF, dtau, o): tau = (P - o) x F = -[F]x P + [F]x o, with A = -[F]x. (Written
+        out for the tick, which adds a frame each 10 ms: the norm as ``np.linalg.norm`` computes
+        it, A entry by entry, its diagonal -0.0 as negating a skew matrix gives it.)"""
         dF, dtau, o = frame
         dF = np.asarray(dF, dtype=float)
         if math.sqrt(dF.dot(dF)) < MIN_FORCE:
@@ -59,6 +55,12 @@ class ContactFit:
         d = np.asarray(prior_direction, dtype=float)
         w2 = prior_weight**2
         return np.linalg.solve(self._AtA + w2 * np.outer(d, d), self._Atb + w2 * prior_value * d)
+
+    def copy(self) -> ContactFit:
+        """A fit with the same frames so far, to go on independently."""
+        out = ContactFit()
+        out._AtA, out._Atb, out.frames = self._AtA.copy(), self._Atb.copy(), self.frames
+        return out
 
 
 class LaggedFit:
@@ -83,8 +85,7 @@ class LaggedFit:
 
     def full(self) -> ContactFit:
         """A new fit over every frame so far (this one unchanged)."""
-        out = ContactFit()
-        out._AtA, out._Atb, out.frames = self.fit._AtA.copy(), self.fit._Atb.copy(), self.fit.frames
+        out = self.fit.copy()
         for frame in self._newest:
             out.add(frame)
         return out

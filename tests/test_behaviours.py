@@ -1517,7 +1517,10 @@ def test_a_probing_run_confirms_standing_by_a_re_estimate_not_by_the_width_alone
 def test_the_running_contact_fit_is_the_least_squares_over_its_frames():
     """ContactFit's normal equations give contact_point's least squares: a point recovered from
     frames whose forces turn, and the same answer as numpy's lstsq on the stacked rows."""
-    from place_skill.contact_point import MIN_FORCE, ContactFit, _skew, contact_point
+    from place_skill.contact_point import MIN_FORCE, ContactFit, contact_point
+
+    def _skew(v):  # [v]x, for the reference rows
+        return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
     rng = np.random.default_rng(3)
     P, o = np.array([0.01, -0.02, -0.08]), np.array([0.0, 0.0, -0.16])

@@ -91,8 +91,8 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
         self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
         self._tactile_guard, self._wrench_guard = self.guards()
-        self._tick_q: np.ndarray | None = None  # this tick's joint positions (see _tcp)
-        self._tick_poses: list[np.ndarray | None] = [None, None]
+        self._frame: tuple[np.ndarray | None, np.ndarray | None] = (None, None)  # the tick's (q, wrench)
+        self._tick_poses: list[np.ndarray | None] = [None, None]  # T_WG, T_W,wrist at the tick's q (_pose)
         self.contact = self.get("contact")
         self._skip = not bool(self.param("verify_contact")) and self.result().strategy != "probe"
         if not self._skip and self.contact is None:
@@ -114,19 +114,19 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _tcp(self, q: np.ndarray) -> np.ndarray:
         """T_WG at q (read-only). The tick's configuration's pose is computed once: a pivoting
         tick reads it five times (the load, the turn, the reaction, the shift, the refit)."""
-        if q is not self._tick_q:
-            return self.robot.kinematics.tcp_pose(q)
-        if self._tick_poses[0] is None:
-            self._tick_poses[0] = _read_only(self.robot.kinematics.tcp_pose(q))
-        return self._tick_poses[0]
+        return self._pose(q, 0, self.robot.kinematics.tcp_pose)
 
     def _wrist(self, q: np.ndarray) -> np.ndarray:
         """T_W,wrist at q (read-only), the tick's computed once (see :meth:`_tcp`)."""
-        if q is not self._tick_q:
-            return self.robot.kinematics.wrist_pose(q)
-        if self._tick_poses[1] is None:
-            self._tick_poses[1] = _read_only(self.robot.kinematics.wrist_pose(q))
-        return self._tick_poses[1]
+        return self._pose(q, 1, self.robot.kinematics.wrist_pose)
+
+    def _pose(self, q: np.ndarray, slot: int, pose: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+        """``pose(q)``; for the tick's joint positions (``_frame``) kept in ``_tick_poses[slot]``."""
+        if q is not self._frame[0]:
+            return pose(q)
+        if self._tick_poses[slot] is None:
+            self._tick_poses[slot] = _read_only(pose(q))
+        return self._tick_poses[slot]
 
     def _reaction(self, q: np.ndarray, wrench: np.ndarray):
         """The table's reaction in G (force, torque about the wrist origin, that origin in G)."""
@@ -198,8 +198,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         if isinstance(got, Status):
             return got
         q, wrench = got
-        self._frame = (q, wrench)  # the tick's, for a plan's continuation (_plan)
-        self._tick_q, self._tick_poses = q, [None, None]  # its poses, once computed (_tcp, _wrist)
+        self._frame, self._tick_poses = (q, wrench), [None, None]  # for a plan's continuation (_plan) and _pose
         if self._pending is not None:
             return self._arrived(q, wrench)
         if self._stage == "measure":
