@@ -8,7 +8,7 @@ OUT ?= out
 
 .PHONY: setup demo test test-quick lint bench models graphviz interfaces clean
 
-$(STAMP): pyproject.toml constraints.txt
+$(STAMP): pyproject.toml constraints.txt sim_harness/_pad_rays.c
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -c constraints.txt -e ".[dev,ros-build]"
@@ -73,4 +73,4 @@ models: setup
 	$(if $(filter tiago,$(ROBOT)),$(BIN)/python tests/data/make_recorded_samples.py $(OUT)/train_$(ROBOT).npz $(MODELS))
 
 clean:
-	rm -rf $(VENV) $(OUT) build .pytest_cache
+	rm -rf $(VENV) $(OUT) build .pytest_cache sim_harness/_pad_rays*.so

@@ -5,7 +5,10 @@ inward normal. For each ray we get the signed gap to the object's first surface 
 the soft pybullet pad lets the object penetrate, +inf on a miss) and, where the ray hits, the
 distance of the hit point from the boundary of the face it hits (m): the edge of a box face, the
 rim of a cylinder's side or cap. The pad model uses that distance for the pressure concentration
-at a face's edge. Rays are intersected analytically with cylinders and boxes in numpy.
+at a face's edge. Rays are intersected analytically with cylinders and boxes: by the compiled
+loops of ``sim_harness/_pad_rays.c`` where the install built them (a frame's ~8,000 rays cost
+numpy ~50 calls per pad, each a few microseconds of overhead), else by ``_box`` / ``_cylinder``
+below, the reference those loops follow operation for operation (tested bit for bit).
 """
 
 from __future__ import annotations
@@ -15,6 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from estimators.sensor_profile import PadLayout
+
+try:
+    from sim_harness import _pad_rays
+except ImportError:  # built without a C compiler: the numpy reference below
+    _pad_rays = None
 
 
 @dataclass(frozen=True)
@@ -104,11 +112,13 @@ def _cylinder(o: np.ndarray, d: np.ndarray, r: float, hh: float) -> tuple[np.nda
 
 
 def ray_hits(
-    origins_W: np.ndarray, direction_W: np.ndarray, R_WO: np.ndarray, p_WO: np.ndarray, prims: list[Primitive]
+    origins_W: np.ndarray, direction_W: np.ndarray, R_WO: np.ndarray, p_WO: np.ndarray, prims: list[Primitive],
+    compiled: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(gap, edge distance) per ray, both in m: the signed distance along the ray to the object's
     first surface (+inf on a miss) and that hit point's distance from its face boundary.
-    ``origins_W`` is (3, N): one row per coordinate (contiguous rows: ~20 % faster than (N, 3))."""
+    ``origins_W`` is (3, N): one row per coordinate (contiguous rows: ~20 % faster than (N, 3)).
+    ``compiled=False`` casts with the numpy reference even where the compiled loops exist."""
     n = origins_W.shape[1]
     gap = np.full(n, np.inf)
     edge = np.full(n, np.inf)
@@ -117,6 +127,13 @@ def ray_hits(
         p = p_WO + R_WO @ pr.p_OP
         o = R.T @ (origins_W - p[:, None])
         d = R.T @ direction_W
+        if _pad_rays is not None and compiled:
+            o = np.ascontiguousarray(o, dtype=float)
+            if pr.kind == "box":
+                _pad_rays.box_hits(o, d[0], d[1], d[2], *pr.dims, gap, edge)
+            else:
+                _pad_rays.cylinder_hits(o, d[0], d[1], d[2], pr.dims[0], pr.dims[1], d[0] ** 2 + d[1] ** 2, gap, edge)
+            continue
         if pr.kind == "box":
             idx, tn, tf, e = _box(o, d, np.asarray(pr.dims, dtype=float))
         else:

@@ -160,7 +160,8 @@ def _first_hit(o, d, prim) -> float:
     return float(ts[hit[0]]) if len(hit) and ts[hit[-1]] > 0 else np.inf
 
 
-def test_the_ray_cast_finds_the_nearest_surface_of_boxes_and_cylinders():
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+def test_the_ray_cast_finds_the_nearest_surface_of_boxes_and_cylinders(compiled):
     from motion.rotation import axis_angle
     from sim_harness.pad_geometry import Primitive, ray_hits
 
@@ -171,10 +172,42 @@ def test_the_ray_cast_finds_the_nearest_surface_of_boxes_and_cylinders():
     rng = np.random.default_rng(0)
     origins = np.column_stack([rng.uniform(-0.06, 0.06, 300), np.zeros(300), rng.uniform(-0.06, 0.08, 300)])
     d = np.array([0.0, 1.0, 0.0])
-    gap, edge = ray_hits(origins.T.copy(), d, np.eye(3), np.zeros(3), prims)
+    gap, edge = ray_hits(origins.T.copy(), d, np.eye(3), np.zeros(3), prims, compiled=compiled)
     ref = np.array([min(_first_hit(o, d, pr) for pr in prims) for o in origins])
     hit = np.isfinite(ref)
     assert 50 < hit.sum() < 290  # hits and misses of both primitives
     assert np.array_equal(np.isfinite(gap), hit)
     np.testing.assert_allclose(gap[hit], ref[hit], atol=2e-5)  # the march's step is 1e-5 m
     assert np.all(edge[hit] >= 0) and np.all(np.isinf(edge[~hit]))
+
+
+def test_the_compiled_ray_cast_is_built_and_equals_the_numpy_reference_bit_for_bit():
+    """The C loops (sim_harness/_pad_rays.c) must give the very floats of the numpy reference, so
+    that a frame does not depend on whether the install had a compiler: random boxes and
+    cylinders, tilted and axis-aligned (direction components exactly 0), hits and misses."""
+    from motion.rotation import axis_angle
+    from sim_harness import pad_geometry
+    from sim_harness.pad_geometry import Primitive, ray_hits
+
+    assert pad_geometry._pad_rays is not None, "sim_harness._pad_rays was not built: install with a C compiler"
+    rng = np.random.default_rng(1)
+    hits = 0
+    for _ in range(400):
+        prims = []
+        for _ in range(int(rng.integers(1, 3))):
+            R = np.eye(3) if rng.random() < 0.15 else axis_angle(rng.standard_normal(3), rng.uniform(0, np.pi))
+            if rng.random() < 0.5:
+                prims.append(Primitive("box", tuple(rng.uniform(0.005, 0.05, 3)), R, rng.uniform(-0.03, 0.03, 3)))
+            else:
+                prims.append(Primitive("cylinder", (float(rng.uniform(0.005, 0.04)), float(rng.uniform(0.01, 0.1))), R,
+                                       rng.uniform(-0.03, 0.03, 3)))
+        origins = np.vstack([rng.uniform(-0.06, 0.06, 300), rng.uniform(-0.08, 0.0, 300), rng.uniform(-0.06, 0.06, 300)])
+        d = np.array([0.0, 1.0, 0.0]) if rng.random() < 0.3 else axis_angle(rng.standard_normal(3), 0.2) @ np.array([0.0, 1.0, 0.0])
+        R_WO = np.eye(3) if rng.random() < 0.3 else axis_angle(rng.standard_normal(3), rng.uniform(0, 0.5))
+        p_WO = rng.uniform(-0.01, 0.01, 3)
+        ref = ray_hits(origins, d, R_WO, p_WO, prims, compiled=False)
+        got = ray_hits(origins, d, R_WO, p_WO, prims, compiled=True)
+        assert ref[0].tobytes() == got[0].tobytes()
+        np.testing.assert_array_equal(got[1], ref[1])
+        hits += int(np.isfinite(ref[0]).sum())
+    assert hits > 20_000  # the cases exercise the hit paths, not only misses
