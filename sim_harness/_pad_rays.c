@@ -56,6 +56,7 @@ static PyObject *box_hits(PyObject *self, PyObject *args) {
     const double *ox = (const double *)ob.buf, *oy = ox + n, *oz = oy + n;
     double *gap = (double *)gb.buf, *edge = (double *)eb.buf;
     const double d[3] = {p[0], p[1], p[2]}, h[3] = {p[3], p[4], p[5]};
+    Py_BEGIN_ALLOW_THREADS  /* the buffers stay held: other threads (a planner) may run meanwhile */
     for (Py_ssize_t i = 0; i < n; i++) {
         const double o[3] = {ox[i], oy[i], oz[i]};
         double tn, tf, a, b;
@@ -76,6 +77,7 @@ static PyObject *box_hits(PyObject *self, PyObject *args) {
         }
         keep(tn, tf, e, gap, edge, i);
     }
+    Py_END_ALLOW_THREADS
     PyBuffer_Release(&ob); PyBuffer_Release(&gb); PyBuffer_Release(&eb);
     Py_RETURN_NONE;
 }
@@ -91,6 +93,7 @@ static PyObject *cylinder_hits(PyObject *self, PyObject *args) {
     /* a = d0**2 + d1**2 comes from the caller, computed as numpy computes it (its scalar power is not d0 * d0) */
     const double d0 = p[0], d1 = p[1], d2 = p[2], r = p[3], hh = p[4], a = p[5];
     const double rr = r * r, a4 = 4 * a, a2 = 2 * a;
+    Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n; i++) {
         double c = (ox[i] * ox[i] + oy[i] * oy[i]) - rr, tn, tf;
         if (a < 1e-12) {
@@ -116,6 +119,7 @@ static PyObject *cylinder_hits(PyObject *self, PyObject *args) {
             e = r - hypot(ox[i] + hit * d0, oy[i] + hit * d1);
         keep(t_in, t_out, e, gap, edge, i);
     }
+    Py_END_ALLOW_THREADS
     PyBuffer_Release(&ob); PyBuffer_Release(&gb); PyBuffer_Release(&eb);
     Py_RETURN_NONE;
 }
