@@ -35,28 +35,36 @@ static inline void keep(double tn, double tf, double e, double *gap, double *edg
     }
 }
 
-static int buffers(PyObject *args, const char *fmt, Py_buffer *o, Py_buffer *gap, Py_buffer *edge, double *p, Py_ssize_t *n) {
-    if (!PyArg_ParseTuple(args, fmt, o, p, p + 1, p + 2, p + 3, p + 4, p + 5, gap, edge))
+/* One call's arguments: the origins' rows, six doubles, and the gap and edge arrays it updates. */
+typedef struct {
+    Py_buffer ob, gb, eb;
+    const double *ox, *oy, *oz;
+    double *gap, *edge, p[6];
+    Py_ssize_t n;
+} Rays;
+
+static int parse(PyObject *args, Rays *r) {
+    if (!PyArg_ParseTuple(args, "y*ddddddw*w*", &r->ob, r->p, r->p + 1, r->p + 2, r->p + 3, r->p + 4, r->p + 5, &r->gb, &r->eb))
         return -1;
-    *n = gap->len / (Py_ssize_t)sizeof(double);
-    if (o->len != 3 * gap->len || edge->len != gap->len) {
-        PyBuffer_Release(o); PyBuffer_Release(gap); PyBuffer_Release(edge);
+    r->n = r->gb.len / (Py_ssize_t)sizeof(double);
+    if (r->ob.len != 3 * r->gb.len || r->eb.len != r->gb.len) {
+        PyBuffer_Release(&r->ob); PyBuffer_Release(&r->gb); PyBuffer_Release(&r->eb);
         PyErr_SetString(PyExc_ValueError, "origins must be (3, N) and gap, edge (N,) float64");
         return -1;
     }
+    r->ox = (const double *)r->ob.buf;
+    r->oy = r->ox + r->n;
+    r->oz = r->oy + r->n;
+    r->gap = (double *)r->gb.buf;
+    r->edge = (double *)r->eb.buf;
     return 0;
 }
 
-static PyObject *box_hits(PyObject *self, PyObject *args) {
-    Py_buffer ob, gb, eb;
-    double p[6];
-    Py_ssize_t n;
-    if (buffers(args, "y*ddddddw*w*", &ob, &gb, &eb, p, &n) < 0)
-        return NULL;
-    const double *ox = (const double *)ob.buf, *oy = ox + n, *oz = oy + n;
-    double *gap = (double *)gb.buf, *edge = (double *)eb.buf;
+static void box_loop(const Rays *R) {
+    const double *ox = R->ox, *oy = R->oy, *oz = R->oz, *p = R->p;
     const double d[3] = {p[0], p[1], p[2]}, h[3] = {p[3], p[4], p[5]};
-    Py_BEGIN_ALLOW_THREADS  /* the buffers stay held: other threads (a planner) may run meanwhile */
+    double *gap = R->gap, *edge = R->edge;
+    const Py_ssize_t n = R->n;
     for (Py_ssize_t i = 0; i < n; i++) {
         const double o[3] = {ox[i], oy[i], oz[i]};
         double tn, tf, a, b;
@@ -77,23 +85,15 @@ static PyObject *box_hits(PyObject *self, PyObject *args) {
         }
         keep(tn, tf, e, gap, edge, i);
     }
-    Py_END_ALLOW_THREADS
-    PyBuffer_Release(&ob); PyBuffer_Release(&gb); PyBuffer_Release(&eb);
-    Py_RETURN_NONE;
 }
 
-static PyObject *cylinder_hits(PyObject *self, PyObject *args) {
-    Py_buffer ob, gb, eb;
-    double p[6];
-    Py_ssize_t n;
-    if (buffers(args, "y*ddddddw*w*", &ob, &gb, &eb, p, &n) < 0)
-        return NULL;
-    const double *ox = (const double *)ob.buf, *oy = ox + n, *oz = oy + n;
-    double *gap = (double *)gb.buf, *edge = (double *)eb.buf;
+static void cylinder_loop(const Rays *R) {
+    const double *ox = R->ox, *oy = R->oy, *oz = R->oz, *p = R->p;
     /* a = d0**2 + d1**2 comes from the caller, computed as numpy computes it (its scalar power is not d0 * d0) */
     const double d0 = p[0], d1 = p[1], d2 = p[2], r = p[3], hh = p[4], a = p[5];
     const double rr = r * r, a4 = 4 * a, a2 = 2 * a;
-    Py_BEGIN_ALLOW_THREADS
+    double *gap = R->gap, *edge = R->edge;
+    const Py_ssize_t n = R->n;
     for (Py_ssize_t i = 0; i < n; i++) {
         double c = (ox[i] * ox[i] + oy[i] * oy[i]) - rr, tn, tf;
         if (a < 1e-12) {
@@ -119,10 +119,25 @@ static PyObject *cylinder_hits(PyObject *self, PyObject *args) {
             e = r - hypot(ox[i] + hit * d0, oy[i] + hit * d1);
         keep(t_in, t_out, e, gap, edge, i);
     }
+}
+
+/* Parse, run ``loop`` without the GIL (the buffers stay held: a planner thread may run meanwhile), release. */
+static PyObject *run(PyObject *args, void (*loop)(const Rays *)) {
+    Rays R;
+    if (parse(args, &R) < 0)
+        return NULL;
+    Py_BEGIN_ALLOW_THREADS
+    loop(&R);
     Py_END_ALLOW_THREADS
-    PyBuffer_Release(&ob); PyBuffer_Release(&gb); PyBuffer_Release(&eb);
+    PyBuffer_Release(&R.ob); PyBuffer_Release(&R.gb); PyBuffer_Release(&R.eb);
     Py_RETURN_NONE;
 }
+
+static PyObject *box_hits(PyObject *self, PyObject *args) { return run(args, box_loop); }
+
+static PyObject *cylinder_hits(PyObject *self, PyObject *args) { return run(args, cylinder_loop); }
+
+
 
 static PyMethodDef methods[] = {
     {"box_hits", box_hits, METH_VARARGS,
