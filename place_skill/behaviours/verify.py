@@ -87,7 +87,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._resume: tuple[int, float] | None = None  # (sense, rad left) of a pivot that lifted off or overloaded
         self._eased = False  # the press was eased once since the last chunk
         self._slide_back: np.ndarray | None = None  # the contact slide's way back, until it starts
-        self._reactions = LaggedFit(LANDED_FRAMES + 1)  # the reaction frames of the press (and its slides)
+        self._reactions = _reaction_log()  # the reaction frames of the press (and its slides)
         self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
         self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
         self._tactile_guard, self._wrench_guard = self.guards()
@@ -279,7 +279,8 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _pressed(self, q: np.ndarray, dload: float) -> Status:
         """The press (and its slides) done: locate P and start (or resume) the pivot."""
         P = self._locate(self._reactions, q)
-        self._press, self._reactions = self._reactions, LaggedFit(LANDED_FRAMES + 1)
+        # the pivot's refit of P goes on from the press's own frames (_shift); a new press starts afresh
+        self._track, self._reactions = self._reactions, _reaction_log()
         if P is None:
             return self.fail(FailureCode.SENSOR_INVALID, "the table force at contact is too weak to locate the contact")
         if self._table_z is None:
@@ -290,7 +291,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         if self._resume is not None:  # after a lift-off or an overload: the same pivot goes on about the new P
             sense, budget = self._resume
             self._resume, self._P0, self._last_load = None, P, -dload
-            self._start_track()
+            self._new_baseline()
             r.corrections += 1
             rise = self._regulation(dload)
             if budget <= 1e-6:
@@ -309,7 +310,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._R0, self._P0, self._n = T[:3, :3], P, n
         pts = self.robot.kinematics.hand_points
         self._hand_floor = min(P[2] + HAND_CLEARANCE, lowest_point(T, pts)) if len(pts) else -np.inf
-        self._start_track()
+        self._new_baseline()
         r.corrections += 1
         self._last_load = -dload  # a face flat already slaps back on the first chunk (6 -> 25 N, measured)
         return self._pivot(q, +1, self.config.max_pivot)
@@ -468,10 +469,9 @@ class VerifyAndCorrect(PhaseBehaviour):
         base = self._sense * self._baseline_mean
         return shift - base if base > BASELINE_NOISE else shift
 
-    def _start_track(self) -> None:
-        """The pivot's refit of P: every frame since the press but the newest LANDED_FRAMES + 1
-        (see _shift), going on from the press's own frames."""
-        self._track = self._press
+    def _new_baseline(self) -> None:
+        """A pivot about a new P: its shifts' baseline starts again (the refit of P, ``_track``, is
+        the press's frames and every pivoting frame since; see _shift)."""
         self._baseline: list[float] = []  # the first BASELINE_FRAMES shifts (about +n, m) about this P
 
     def _pivoting(self, q: np.ndarray, wrench: np.ndarray) -> Status:
@@ -523,7 +523,7 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _relocate(self, q: np.ndarray) -> Status:
         """Ease the press back to MEASURE_FORCE, locate the contact again (the forces' lines at the
         table's known height) and turn on the same way."""
-        self._resume, self._reactions = (self._sense, self._budget), LaggedFit(LANDED_FRAMES + 1)
+        self._resume, self._reactions = (self._sense, self._budget), _reaction_log()
         return self._ease(q)
 
     def _ease(self, q: np.ndarray) -> Status:
@@ -560,6 +560,11 @@ class VerifyAndCorrect(PhaseBehaviour):
         R = self._tcp(q)[:3, :3] @ self._R0.T
         axis, angle = rotation_to_axis_angle(R)
         return bool(angle > 1e-3 and axis @ -self._n > 0)
+
+
+def _reaction_log() -> LaggedFit:
+    """A press's reaction frames, the newest LANDED_FRAMES + 1 held back from the fit (see _shift)."""
+    return LaggedFit(LANDED_FRAMES + 1)
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
