@@ -26,3 +26,8 @@ class LimitsViolatedError(MotionError):
 
 class ParameterisationError(MotionError):
     """TOPP-RA could not time-parameterise the path."""
+
+
+class PlanningCancelled(MotionError):
+    """The plan was withdrawn while it ran (``RobotModel.with_own_data(cancelled=...)``): its caller
+    no longer wants it, e.g. the behaviour that asked for it was preempted."""

@@ -68,7 +68,8 @@ def solve_batch(
     options: IKOptions = IKOptions(),
 ) -> list[IKResult]:
     """IK from every row of ``seeds`` (S, nq) towards T_WG = (R_target, p_target). (Long: one
-    vectorised damped-least-squares loop; splitting it would copy its state around.)"""
+    vectorised damped-least-squares loop; splitting it would copy its state around.) Raises
+    ``PlanningCancelled`` at the first iteration after ``model``'s plan was withdrawn."""
     lim = model.limits
     lo = np.minimum(lim.lower + options.limit_margin, (lim.lower + lim.upper) / 2)
     hi = np.maximum(lim.upper - options.limit_margin, (lim.lower + lim.upper) / 2)
@@ -87,6 +88,7 @@ def solve_batch(
     E_o = np.zeros((S, 3))
     E_p = np.zeros((S, 3))
     for it in range(options.max_iterations + 1):
+        model.check_cancelled()
         idx = np.flatnonzero(running)
         for i in idx:
             T, Ji = model.tcp_pose_and_jacobian(Q[i])

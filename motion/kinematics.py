@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from motion.errors import PlanningCancelled
 from motion.hand_geometry import collision_box_corners
 
 
@@ -106,6 +107,7 @@ class RobotModel:
             raise ValueError(f"lift joint {lift_joint!r} is not a planning joint")
         self.lift_index: int | None = None if lift_joint is None else joint_names.index(lift_joint)
         self.hand_points = self._hand_points(urdf, tuple(hand_links))
+        self.cancelled: Callable[[], bool] | None = None  # a planning twin's withdrawal flag (with_own_data)
 
     def _hand_points(self, urdf: Path, links: tuple[str, ...]) -> np.ndarray:
         """The corners of ``links``' collision boxes in G (N, 3), the hand being rigid in G."""
@@ -122,13 +124,21 @@ class RobotModel:
             pts.append(corners @ T[:3, :3].T + T[:3, 3])
         return np.vstack(pts)
 
-    def with_own_data(self) -> RobotModel:
+    def with_own_data(self, cancelled: Callable[[], bool] | None = None) -> RobotModel:
         """This model with a Pinocchio Data of its own, for planning on another thread while this
         one computes poses: Pinocchio's algorithms write into their Data (the Model is only read),
-        and two threads sharing one Data can read each other's configuration's poses."""
+        and two threads sharing one Data can read each other's configuration's poses.
+        ``cancelled``: polled by the planners' iterations (:meth:`check_cancelled`); once it
+        returns True a plan on the twin raises ``PlanningCancelled`` within one IK iteration."""
         twin = copy.copy(self)
         twin.data = self.model.createData()
+        twin.cancelled = cancelled
         return twin
+
+    def check_cancelled(self) -> None:
+        """Raise ``PlanningCancelled`` if this model's plan has been withdrawn (``with_own_data``)."""
+        if self.cancelled is not None and self.cancelled():
+            raise PlanningCancelled("the plan was withdrawn before it finished")
 
     def _check(self, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float).reshape(-1)

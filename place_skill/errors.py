@@ -66,6 +66,7 @@ MOTION_ERRORS: dict[type[motion_errors.MotionError], FailureCode] = {
     motion_errors.IKNotConvergedError: FailureCode.IK_FAILED,
     motion_errors.LimitsViolatedError: FailureCode.LIMITS_VIOLATED,
     motion_errors.ParameterisationError: FailureCode.PARAMETERISATION_FAILED,
+    motion_errors.PlanningCancelled: FailureCode.PREEMPTED,
     motion_errors.MotionError: FailureCode.MOTION_FAILED,
 }
 

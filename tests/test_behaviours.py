@@ -186,6 +186,49 @@ def test_the_fault_campaigns_planner_fault_fails_the_motion_plans_not_the_window
     assert error().code.value == "ik_failed" and error().phase == "align" and robot.executed == []
 
 
+def test_a_preempted_alignment_withdraws_its_plan_and_frees_the_planning_thread(monkeypatch):
+    """On a robot the plan runs on one planning thread shared by every run; a plan still running
+    when its phase is preempted must not hold up the next run's plans (it used to finish: up to
+    ~1 s of 20-seed IK nobody waited for)."""
+    import threading
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    import place_skill.behaviours.align as align
+    from motion.errors import PlanningCancelled
+
+    started, outcome = threading.Event(), []
+
+    def long_plan(kinematics, *args):  # a plan that runs until withdrawn (at most 10 s)
+        started.set()
+        t0 = time.monotonic()
+        try:
+            while time.monotonic() - t0 < 10.0:
+                kinematics.check_cancelled()
+                time.sleep(0.001)
+        except PlanningCancelled:
+            outcome.append(time.monotonic())
+            raise
+        outcome.append(None)
+
+    monkeypatch.setattr(align, "plan_alignment", long_plan)
+    robot = FakeRobot(theta=0.5)
+    root = create_place_by_touch(namespace=NS, estimator="pca")
+    with ThreadPoolExecutor(max_workers=1) as planner:
+        py_trees.trees.setup(root, robot=robot, executor=planner)
+        for _ in range(200):
+            root.tick_once()
+            robot.advance(0.01)
+            if started.is_set():
+                break
+        assert started.wait(5.0) and root.status is Status.RUNNING and robot.executed == []
+        t_stop = time.monotonic()
+        root.stop(Status.INVALID)
+        assert planner.submit(lambda: "next run's plan").result(timeout=2.0) == "next run's plan"
+        assert outcome and outcome[0] is not None and outcome[0] - t_stop < 0.5
+    assert robot.executed == []
+
+
 def test_no_table_contact_within_max_travel_stops_and_never_releases():
     robot = FakeRobot(contact_height=None)
     root = build(robot, max_travel=0.05)

@@ -15,6 +15,7 @@ from motion.errors import (
     InfeasibleTargetError,
     LimitsViolatedError,
     ParameterisationError,
+    PlanningCancelled,
 )
 from motion.rotation import (
     Z,
@@ -143,6 +144,29 @@ def test_chosen_solution_is_closest_among_converged(model, arm_poses):
     d = [np.linalg.norm((r.q - q) / span) for r in res.converged]
     assert np.linalg.norm((res.best.q - q) / span) == pytest.approx(min(d))
     assert len(res.converged) >= 2
+
+
+def test_a_withdrawn_plan_stops_at_its_next_ik_iteration_and_an_unwithdrawn_one_is_unchanged(model, arm_poses):
+    """A planning twin's ``cancelled`` flag is polled once per IK iteration (the planning thread is
+    then free within ~1 ms instead of finishing a plan nobody waits for)."""
+    q = np.array(arm_poses[2].q)
+    T = model.tcp_pose(q)
+    R_t, seeds = T[:3, :3] @ _R([1, 0, 0], 0.5), ik.default_seeds(model, q, 20)
+    polls = []
+
+    def after(n):
+        return lambda: polls.append(1) or len(polls) > n
+
+    with pytest.raises(PlanningCancelled):
+        ik.solve_multi_seed(model.with_own_data(after(3)), q, R_t, T[:3, 3], seeds)
+    assert len(polls) == 4  # iterations 0-2 ran, the 4th poll stopped it
+    polls.clear()
+    kept = ik.solve_multi_seed(model.with_own_data(after(10**6)), q, R_t, T[:3, 3], seeds)
+    plain = ik.solve_multi_seed(model, q, R_t, T[:3, 3], seeds)
+    assert np.array_equal(kept.best.q, plain.best.q) and len(polls) > plain.best.iterations
+    assert model.cancelled is None  # the twin's flag is its own
+    with pytest.raises(PlanningCancelled):
+        plan_alignment(model.with_own_data(lambda: True), q, _R([1, 0, 0], 0.3) @ T[:3, :3].T @ Z)
 
 
 def test_straight_joint_path_option_drifts_more(model, arm_poses, rng):

@@ -64,9 +64,7 @@ class AlignObject(PhaseBehaviour):
         self._z_p_G = e.z_p_G
         self._estimator = est = self.trusted_estimator()
         self._needs_mocap = bool(est is not None and est.needs_mocap)
-        self._future = self.executor.submit(
-            plan_alignment, self.robot.kinematics.with_own_data(), q, e.z_p_G, self._options(), self.placing_configurations
-        )
+        self._future = self.submit(plan_alignment, q, e.z_p_G, self._options(), self.placing_configurations)
 
     def _options(self) -> AlignmentOptions:
         reach = min(self.config.descent_reach, float(self.param("max_travel")))

@@ -10,6 +10,7 @@ escapes into the tree.
 
 from __future__ import annotations
 
+import threading
 import traceback
 from collections.abc import Callable
 from concurrent.futures import Executor, Future
@@ -53,6 +54,7 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         self._finished = True
         self._moving = False
         self._t0 = 0.0
+        self._withdraw: tuple[Future, threading.Event] | None = None  # the last plan submitted (submit)
 
     def setup(self, **kwargs) -> None:
         robot = kwargs.get("robot", self.robot)
@@ -130,6 +132,7 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         return code, f"{type(exc).__name__}: {exc}"
 
     def terminate(self, new_status: Status) -> None:
+        self._withdraw_plan()
         if new_status == Status.INVALID and self.robot is not None and not self._finished:
             if self._moving:
                 self.robot.stop()
@@ -153,12 +156,30 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         self.robot.execute(trajectory)
         self._moving = True
 
+    def submit(self, plan: Callable, *args) -> Future:
+        """``plan(kinematics, *args)`` on the executor with a twin of the robot's kinematics (its own
+        Pinocchio data: the tick thread goes on computing poses). The plan is withdrawn when this
+        phase terminates (ends, fails or is preempted) before it arrived: a queued one never starts,
+        a running one raises ``PlanningCancelled`` at its next IK iteration, so that the planning
+        thread is free for the next run at once instead of finishing a plan nobody waits for."""
+        withdrawn = threading.Event()
+        future = self.executor.submit(plan, self.robot.kinematics.with_own_data(withdrawn.is_set), *args)
+        self._withdraw = (future, withdrawn)
+        return future
+
+    def _withdraw_plan(self) -> None:
+        if self._withdraw is not None:
+            future, withdrawn = self._withdraw
+            self._withdraw = None
+            if not future.done():
+                withdrawn.set()
+                future.cancel()
+
     def submit_plan(self, plan: Callable, *args, then: Callable, failed: Callable | None = None) -> None:
-        """Plan, ``plan(kinematics, *args)``, on the executor with a twin of the robot's kinematics
-        (its own Pinocchio data: the tick thread goes on computing poses). :meth:`deliver_plan`
+        """Plan, ``plan(kinematics, *args)``, on the executor (:meth:`submit`). :meth:`deliver_plan`
         hands the result to ``then`` once it has arrived (at once with the simulator's inline
         executor, on a robot's planning thread a tick or more later)."""
-        self._pending = (self.executor.submit(plan, self.robot.kinematics.with_own_data(), *args), then, failed)
+        self._pending = (self.submit(plan, *args), then, failed)
 
     def deliver_plan(self, *context):
         """The arrived plan's continuation: ``then(result, *context)``, or ``failed(exception,
