@@ -131,6 +131,16 @@ class RayBackend:
         self.ray, self.address, self.cpus, self.retries = ray, address, cpus_per_task, retries
         self.node_ip = node_ip or (None if address else "127.0.0.1")
 
+    def connect(self) -> None:
+        """Start the local Ray or join the cluster (once). Raises :class:`ClusterUnreachableError`
+        where Ray cannot join the cluster at ``address`` (something answers there, not a Ray head)."""
+        try:
+            self._init()
+        except ConnectionError as exc:
+            if isinstance(exc, ClusterUnreachableError):
+                raise
+            raise ClusterUnreachableError(f"Ray could not join a cluster at {self.address}: {exc}") from None
+
     def _init(self) -> None:
         ray = self.ray
         if ray.is_initialized():
@@ -144,14 +154,14 @@ class RayBackend:
 
     def describe(self) -> dict:
         """Name, address and the cluster's alive nodes and CPUs (starts Ray if needed)."""
-        self._init()
+        self.connect()
         nodes = [n for n in self.ray.nodes() if n.get("Alive")]
         return {"name": "ray", "address": self.address or "local", "nodes": len(nodes),
                 "cpus": sum(n.get("Resources", {}).get("CPU", 0) for n in nodes), "cpus_per_task": self.cpus}
 
     def map_unordered(self, fn: Callable, tasks: Sequence) -> Iterator[tuple[int, object]]:
         ray = self.ray
-        self._init()
+        self.connect()
         remote = ray.remote(num_cpus=self.cpus, max_retries=self.retries, retry_exceptions=False)(fn)
         refs = {remote.remote(t): i for i, t in enumerate(tasks)}
         not_done = list(refs)

@@ -127,3 +127,32 @@ def test_the_workers_preload_imports_no_torch():
     code = "import sys; from sim_harness.backends import preload; preload(); print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.strip() == "False", out.stderr[-500:]
+
+
+def test_an_address_where_no_ray_head_answers_is_a_cluster_error_not_a_crash(monkeypatch):
+    """Something answers at the address (here a plain TCP listener), but it is no Ray head: Ray's
+    init gives up with a ConnectionError, which the backend reports as the address's fault (the
+    CLI's ``argument --address`` error, before any output) instead of an internal error mid-run."""
+    import socket
+
+    ray = pytest.importorskip("ray")
+    from sim_harness.backends import ClusterUnreachableError, RayBackend, check_ray_address
+
+    with pytest.raises(ClusterUnreachableError, match="is not 'auto' or host:port"):
+        check_ray_address("head-without-port")
+    with socket.socket() as listener:
+        listener.bind(("127.0.0.1", 0))
+        listener.listen()
+        address = f"127.0.0.1:{listener.getsockname()[1]}"
+        check_ray_address(address)  # the port answers
+
+        def no_head(**kw):
+            raise ConnectionError(f"Failed to connect to Ray cluster at {kw['address']}")
+
+        monkeypatch.setattr(ray, "is_initialized", lambda: False)
+        monkeypatch.setattr(ray, "init", no_head)
+        backend = RayBackend(address)
+        with pytest.raises(ClusterUnreachableError, match=f"could not join a cluster at {address}"):
+            backend.connect()
+        with pytest.raises(ClusterUnreachableError):
+            list(backend.map_unordered(abs, [1]))

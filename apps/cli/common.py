@@ -208,7 +208,10 @@ def make_backend(a):
             if value is not None:
                 raise UserError(f"argument {flag}: only with --backend ray")
     try:
-        return make(a.backend, a.workers, a.address, a.cpus_per_task, a.node_ip)
+        backend = make(a.backend, a.workers, a.address, a.cpus_per_task, a.node_ip)
+        if a.address is not None:
+            backend.connect()  # before any output: a wrong address is the user's error, not a crash mid-run
+        return backend
     except ClusterUnreachableError as exc:
         raise UserError(f"argument --address: {exc}", "cluster_unreachable") from None
     except RuntimeError as exc:
