@@ -869,10 +869,20 @@ def test_verify_plans_its_moves_off_the_tick_and_pivots_a_tilt_flat():
     assert robot.opened_at is None
 
 
-def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True):
+class _PadFilling(FakeRobot):
+    """Pads filled by one patch (no axis: the estimate is refused), live (read noise, and the table
+    force presses it), so that the stream guards see a sensor, not a frozen image."""
+
+    def tactile(self):
+        img = np.full((2, 16, 16), 0.3) * (1.0 + 0.02 * self.table_force())
+        return np.clip(img + 0.002 * self.rng.standard_normal(img.shape), 0, 1).astype(np.float32)
+
+
+def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True, probe: bool = False):
     """A tree whose verify phase finds the face G's side, 0.3 rad away, where the arm cannot turn
     beyond 0.1 rad (``pivot_path`` raises); the turn back (a pivot path without ``rise``) plans
-    unless ``turn_back_plannable`` is False. Returns (robot, root, the VerifyAndCorrect node)."""
+    unless ``turn_back_plannable`` is False. ``probe``: the estimate is refused (a pad-filling
+    patch) and probing is on. Returns (robot, root, the VerifyAndCorrect node)."""
     import place_skill.behaviours.verify as verify
     from motion.errors import IKNotConvergedError
     from motion.rotation import rotation_to_axis_angle
@@ -892,8 +902,8 @@ def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True):
         return real(model, q, P, axis, *a, **kw)
 
     monkeypatch.setattr(verify, "pivot_path", limited)
-    robot = FakeRobot(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=1)
-    root = build(robot, verify_contact=True, pivot_speed=0.6)
+    robot = (_PadFilling if probe else FakeRobot)(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=1)
+    root = build(robot, verify_contact=True, pivot_speed=0.6, probe_on_low_confidence=probe)
     node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
     return robot, root, node
 
@@ -912,6 +922,29 @@ def test_verify_passes_the_contact_on_at_its_orientation_when_g_side_is_cut_shor
     _, back = rotation_to_axis_angle(robot.kinematics.tcp_pose(robot.q)[:3, :3] @ node._R0.T)
     assert back < np.radians(1.5)  # turned back to the contact's orientation (the release then rose a little)
     assert robot.opened_at is not None
+
+
+def test_a_probe_whose_face_lies_beyond_reach_is_held_not_released_unverified(monkeypatch):
+    """As above, but a probe: its contact's orientation is the hand-over's, not an estimate's, so
+    there is nothing to pass on unverified (a shampoo touched at 49 deg was released and tipped
+    over, measured): the phase fails ``tilt_uncorrected`` where it stands, the gripper closed."""
+    robot, root, node = _g_side_cut_short(monkeypatch, probe=True)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    e = error()
+    assert e.phase == "verify" and e.code.value == "tilt_uncorrected" and "probe" in e.message, e
+    assert result().strategy == "probe" and not result().success
+    assert robot.opened_at is None and robot.stops >= 1 and robot.traj is None
+
+
+def test_probing_without_a_wrist_sensor_is_refused_before_any_motion():
+    """The probe finds the face by pivoting on the wrist's reaction; a robot without F/T (run with
+    ``tactile_only_contact``) keeps the refused estimate's ``low_confidence``, saying why."""
+    robot = FakeRobot(contact_height=CONTACT)
+    robot.has_wrench = False
+    robot.image = np.full((2, 16, 16), 0.3, np.float32)
+    root = build(robot, probe_on_low_confidence=True, tactile_only_contact=True)
+    assert tick_until_done(root, robot) is Status.FAILURE
+    assert error().code.value == "low_confidence" and "F/T" in error().message and robot.executed == []
 
 
 @pytest.mark.parametrize("how", ["plan", "motion"])

@@ -109,6 +109,9 @@ class EstimatePlacingNormal(PhaseBehaviour):
             self.feedback_message = f"z_p^G = {np.round(e.z_p_G, 3).tolist()}"
             return Status.SUCCESS
         if e.status is EstStatus.LOW_CONFIDENCE and bool(self.param("probe_on_low_confidence")):
+            if not self.robot.has_wrench:  # the probe finds the face by pivoting on the wrist's reaction
+                return self.fail(from_estimate(e.status), f"{e.reason}; probing needs a wrist F/T sensor to find "
+                                                          "the face by touch, and this robot has none")
             r.strategy = "probe"
             self.feedback_message = f"estimate not trusted ({e.reason}): the placing face will be found by touch"
             return Status.SUCCESS

@@ -378,7 +378,14 @@ class VerifyAndCorrect(PhaseBehaviour):
         lies G's side, beyond what this grasp can turn to. Turn back about P to the orientation at
         the contact and pass the contact on unverified (``residual_tilt`` None), where the open
         loop would have released it (glue bottles, lipsticks, tabascos flat within 3 deg at the
-        contact failed ``tilt_uncorrected`` with G's side cut at once by the hand, measured)."""
+        contact failed ``tilt_uncorrected`` with G's side cut at once by the hand, measured).
+        A probe has no such fallback: its contact's orientation is the hand-over's, whatever the
+        tilt (a shampoo touched at 49 deg and released unverified tipped over, measured), so a
+        probe fails ``tilt_uncorrected`` where it is, the object held."""
+        if self.result().strategy == "probe":
+            return self.fail(FailureCode.TILT_UNCORRECTED, f"no face landed ({why}; G's side cut short by "
+                                                           f"{self._first_cut}); a probe has no trusted "
+                                                           "orientation to fall back on: held")
         self._why_unverified = (f"no face landed ({why}; G's side cut short by {self._first_cut}): "
                                 "passed on unverified at the contact's orientation")
         R = self._tcp(q)[:3, :3] @ self._R0.T
