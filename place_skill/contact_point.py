@@ -106,3 +106,24 @@ def reaction(wrench: np.ndarray, free_wrench: np.ndarray, o_G: np.ndarray):
     the wrist origin o_G, in G)."""
     d = np.asarray(wrench, dtype=float) - np.asarray(free_wrench, dtype=float)
     return d[:3], d[3:], np.asarray(o_G, dtype=float)
+
+
+def weighed_centre(frames: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, float]:
+    """The held object's centre of mass c (G) from free-air wrist wrenches: frames (f, tau, o) of
+    the force the wrist exerts on the object (its weight, upwards), the torque about o, all in G.
+    The object being at rest, tau = (c - o) x f, as for a contact point (:func:`contact_point`):
+    one frame leaves c's component along f free, frames at orientations turned by gamma fix it.
+    Returns (c, s): s is the smallest singular value of the stacked system (N): with the weight W,
+    s ~ W sin(gamma / 2) sqrt(2) for two frames, so c's least-determined component carries a torque
+    error tau_err as ~tau_err / s (m)."""
+    A, b = [], []
+    for f, tau, o in frames:
+        f = np.asarray(f, dtype=float)
+        fx, fy, fz = (float(v) for v in f)
+        A.append(np.array([[0.0, fz, -fy], [-fz, 0.0, fx], [fy, -fx, 0.0]]))  # c x f = -[f]x c
+        b.append(np.asarray(tau, dtype=float) + np.cross(np.asarray(o, dtype=float), f))  # = tau + o x f
+    if not A:
+        raise ValueError("no frames to weigh")
+    M, t = np.vstack(A), np.concatenate(b)
+    c, *_ = np.linalg.lstsq(M, t, rcond=None)
+    return c, float(np.linalg.svd(M, compute_uv=False)[-1])

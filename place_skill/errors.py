@@ -36,6 +36,7 @@ class FailureCode(str, Enum):
     OBJECT_MOVED = "object_moved"  # the re-touch after the release found the object moved or gone
     PLACEMENT_UNCONFIRMED = "placement_unconfirmed"  # the re-touch could not confirm that the object stands
     GRIPPER_NOT_CLEAR = "gripper_not_clear"  # the open gripper still pushes on the object while retreating
+    WRONG_FACE = "wrong_face"  # a probe landed the object on a side, not on its smaller face (held)
     TIMEOUT = "timeout"
     PREEMPTED = "preempted"  # a parent (or a ROS cancel) stopped the run
     INTERNAL_ERROR = "internal_error"  # a bug: an exception was caught at the tree boundary

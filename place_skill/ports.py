@@ -80,6 +80,7 @@ class PlaceResult:
     residual_tilt: float | None = None  # rad the last contact still indicates (0 when it was flat)
     touched_table: bool = False
     stay_tilt: float | None = None  # rad from vertical of the placing axis re-estimated after the release (0..pi/2)
+    face_lengths: list[float] | None = None  # m: a probe's landed face along the table, the object across it (weighed)
     retouch_offset: float | None = None  # m the re-closed fingers stopped narrower than they held the object
     failure_code: str | None = None
     failure_message: str | None = None

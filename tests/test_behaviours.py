@@ -936,6 +936,55 @@ def test_a_probe_whose_face_lies_beyond_reach_is_held_not_released_unverified(mo
     assert robot.opened_at is None and robot.stops >= 1 and robot.traj is None
 
 
+class _Weighted(_PadFilling):
+    """A probed object (pads filled: the estimate is refused) whose centre of mass lies ``above`` m
+    over the corner that first touches the table and ``along`` m from it across the pivot's axis
+    (at the hand-over pose): the wrist also reads the weight's torque, as a real one does, so that
+    the probe can weigh it."""
+
+    def __init__(self, along: float, above: float, **kw):
+        super().__init__(**kw)
+        T = self.kinematics.tcp_pose(self.q)
+        n = T[:3, 1] - T[2, 1] * np.array([0.0, 0.0, 1.0])  # the pivot's axis: y_G made horizontal
+        v = np.cross(n / np.linalg.norm(n), [0.0, 0.0, 1.0])  # along the table, across that axis
+        corner = np.array([0.0, 0.0, -self.edge_depth])  # where it first touches, relative to G (W axes)
+        self.c_G = T[:3, :3].T @ (corner + along * v + above * np.array([0.0, 0.0, 1.0]))
+
+    def wrench(self):
+        w = super().wrench()
+        if w is None or self.gripper_is_open():
+            return w
+        from fakes import WEIGHT
+
+        T = self.kinematics.tcp_pose(self.q)
+        c = T[:3, :3] @ self.c_G + T[:3, 3]
+        o = self.kinematics.wrist_pose(self.q)[:3, 3]
+        return w + np.concatenate([np.zeros(3), T[:3, :3].T @ np.cross(c - o, [0.0, 0.0, WEIGHT])])
+
+
+@pytest.mark.parametrize("along, above, standing", [(0.02, 0.08, True), (0.09, 0.02, False)])
+def test_a_probe_weighs_the_landed_object_and_holds_it_when_a_side_landed(along, above, standing):
+    """A probe lands some face flat; only the object's own lengths tell its base from a side (docs/
+    safety.md: a box stands on its smaller face). Its centre of mass 8 cm above the corner it first
+    touched with and 2 cm along the face: the face is the base (2 x 2 cm long, the object 2 x 8 cm
+    tall above it), placed. 2 cm above and 9 cm along: a side, held with ``wrong_face`` and never
+    released. The probe lifts the object 1 cm to weigh it, then lowers it back onto the face."""
+    robot = _Weighted(along, above, theta=0.5, contact_height=CONTACT, tilt=0.3)
+    root = build(robot, probe_on_low_confidence=True, retouch=False)  # (the pad-filling patch gives a re-touch no axis)
+    status = tick_until_done(root, robot)
+    r = result()
+    assert r.strategy == "probe" and r.face_lengths is not None and len(r.contact_tilts) == 1
+    along, across = r.face_lengths
+    if standing:
+        assert status is Status.SUCCESS, error()
+        assert along < across and robot.opened_at is not None
+        return
+    assert status is Status.FAILURE
+    e = error()
+    assert e.code.value == "wrong_face" and e.phase == "verify" and along > across, e
+    assert robot.opened_at is None and robot.stops >= 1 and not r.success
+
+
 def test_probing_without_a_wrist_sensor_is_refused_before_any_motion():
     """The probe finds the face by pivoting on the wrist's reaction; a robot without F/T (run with
     ``tactile_only_contact``) keeps the refused estimate's ``low_confidence``, saying why."""
@@ -1645,3 +1694,25 @@ def test_a_lagged_fit_is_the_fit_over_its_frames_bit_for_bit():
     before = log.fit._AtA.copy()
     log.full().add(frames[0])  # the full fit is a copy
     assert np.array_equal(log.fit._AtA, before)
+
+
+def test_the_weighed_centre_is_found_from_two_orientations_and_flagged_from_one():
+    """tau = (c - o) x f at two orientations turned by gamma fixes c; one orientation leaves c's
+    component along the weight free, which the smallest singular value shows (~W sin(gamma/2) sqrt 2)."""
+    from motion.rotation import axis_angle
+    from place_skill.contact_point import weighed_centre
+
+    rng = np.random.default_rng(3)
+    c, o, W = np.array([0.01, -0.004, -0.08]), np.array([0.0, 0.0, 0.12]), 2.9
+    for gamma in (0.05, 0.3, 1.0):
+        frames = []
+        for g in (0.0, gamma):
+            f = axis_angle(np.array([0.0, 1.0, 0.0]), g).T @ np.array([0.0, 0.0, W])
+            frames.append((f, np.cross(c - o, f), o))
+        got, s = weighed_centre(frames)
+        assert np.allclose(got, c, atol=1e-9) and s == pytest.approx(W * np.sin(gamma / 2) * np.sqrt(2), rel=1e-6)
+    f = np.array([0.0, 0.0, W])
+    got, s = weighed_centre([(f, np.cross(c - o, f) + 1e-4 * rng.standard_normal(3), o)])
+    assert s < 1e-9 and abs(got[0] - c[0]) < 1e-3  # the horizontal part is there, the height is not
+    with pytest.raises(ValueError):
+        weighed_centre([])

@@ -35,7 +35,7 @@ from motion.hand_geometry import lowest_point
 from motion.pivot import pivot_path, pivot_pose
 from motion.rotation import Z, cross3, rotation_angle, rotation_to_axis_angle
 from place_skill.behaviours.base import PhaseBehaviour
-from place_skill.contact_point import MIN_FORCE, ContactFit, LaggedFit, reaction
+from place_skill.contact_point import MIN_FORCE, ContactFit, LaggedFit, reaction, weighed_centre
 from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState
 
@@ -68,6 +68,14 @@ WIGGLE_SPEED = 0.01  # m/s
 PIVOT_CHUNK = np.radians(2.0)  # rad turned between two force corrections
 PIVOT_COMPLIANCE = 1e-4  # m the pivot point rises per N of table force above MEASURE_FORCE
 MAX_RISE = 0.0015  # m of correction per chunk at most
+WEIGH_LIFT = 0.01  # m a probe lifts the landed object to weigh it in free air (which face landed?)
+WEIGH_SPEED = 0.02  # m/s of that lift and of the way back down (which stops at LAND_FORCE of table load)
+WEIGH_RETURN = 0.01  # m the way back may go below where the lift began
+WEIGH_SETTLE = 0.1  # s after the lift before the wrench is read
+WEIGH_FRAMES = 10  # frames of free-air wrench averaged
+WEIGH_SINGULAR = 0.03  # of the weight: the weighing's smallest singular value below this (the hand turned
+# less than ~2.4 deg since the free-air reading before the contact) leaves the centre's height unknown
+MIN_FACE = 0.02  # m: a landed face shorter than this (the centre of mass above the corner) is no base
 HAND_CLEARANCE = 0.004  # m the hand's lowest point keeps above the located contact while pivoting:
 # past it the palm or a finger would touch, which the wrist reads as the face landing (measured:
 # a palm corner met the table at 16.6 and 22.5 deg of a turn the wrong way, both read as landings)
@@ -209,6 +217,8 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self._unloading(q, wrench)
         if self._stage == "return":
             return self._returning(q, wrench)
+        if self._stage in ("weigh_lift", "weighing", "weigh_lower"):
+            return self._weighing(q, wrench)
         return self._pivoting(q, wrench)
 
     def _wiggling(self, q: np.ndarray, wrench: np.ndarray) -> Status:
@@ -484,7 +494,7 @@ class VerifyAndCorrect(PhaseBehaviour):
     def _pivoting(self, q: np.ndarray, wrench: np.ndarray) -> Status:
         dload = self._dload(q, wrench)
         if self._slap is not None:
-            return self._confirm_slap(-dload)
+            return self._confirm_slap(q, -dload)
         turned = self._turned(q)
         past_start = self._sense > 0 or turned > 1e-3 and self._passed_start(q)
         # a rigid face that lands while the force is regulated near MEASURE_FORCE hits the table in
@@ -516,7 +526,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._moving = False
         if landed:
             self.result().contact_tilts.append(float(turned))
-            return self._done(0.0)
+            return self._landed_face(q)
         if lifted:  # back to the table, slowly, against the same free-air references; then turn on
             def relowering(trajectory, q: np.ndarray, wrench: np.ndarray) -> Status:
                 self._pressing, self._resume = True, (self._sense, self._budget)
@@ -551,7 +561,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._moving, self._stage, self._pressing = False, "measure", False
         return self._measure(q, wrench)
 
-    def _confirm_slap(self, load: float) -> Status:
+    def _confirm_slap(self, q: np.ndarray, load: float) -> Status:
         """The frame after a slap, the robot stopped: a face that landed keeps the table's load. (Not
         held to ``force_limit``: the wrist still reads the jolt, 17-18 N for a cylinder whose table
         force was 9.4 N, measured; the robot has stopped and the release unloads the table next.)"""
@@ -560,6 +570,79 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self.fail(FailureCode.SENSOR_INVALID, f"the wrist's load jumped to {slap_load:.1f} N for one frame and fell "
                                                          f"back to {load:.1f} N while pivoting: no landing to trust")
         self.result().contact_tilts.append(turned)
+        return self._landed_face(q)
+
+    # -- a probe's landed face: its base or a side? -------------------------------------------
+    def _landed_face(self, q: np.ndarray) -> Status:
+        """A face landed flat. With a trusted estimate it is the placing face; a probe's could be a
+        side. The rule (docs/safety.md): *a box stands on its smaller face*. Where a pivot landed it,
+        the first-touch point P is one end of the face, so the face is 2|c - P| long along the table
+        and the object 2 (c's height above the table) across it, with c the centre of mass: the probe
+        lifts the object WEIGH_LIFT, weighs it (c from the wrench at this orientation and at the
+        free-air one before the contact), lowers it back, and goes on only if the face is the base."""
+        if self.result().strategy != "probe":
+            return self._done(0.0)
+        self._T_land = self._tcp(q).copy()
+        self._weighs: list[np.ndarray] = []
+        return self._plan(retreat_plan, q, WEIGH_LIFT, WEIGH_SPEED,
+                          then=self._moves("lifting the landed object to weigh it", "weigh_lift"))
+
+    def _weighing(self, q: np.ndarray, wrench: np.ndarray) -> Status:
+        dload = self._dload(q, wrench)
+        if dload < -self.config.force_limit:
+            return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while weighing")
+        if self._stage != "weighing":
+            state, why = self.robot.motion_state()
+            if self._stage == "weigh_lower" and -dload >= LAND_FORCE:  # back on its face (the object may have
+                self.robot.stop()  # shifted in the hand while lifted: going back by the lift alone pressed 22 N)
+                self._moving = False
+                return self._face_verdict()
+            if state is MotionState.RUNNING:
+                return Status.RUNNING
+            self._moving = False
+            if state is not MotionState.DONE:
+                return self.fail(FailureCode.MOTION_FAILED, f"weighing move {state.value}: {why}")
+            if self._stage == "weigh_lower":
+                return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, "the weighed object did not meet the table again "
+                                                                    f"within {100 * (WEIGH_LIFT + WEIGH_RETURN):.1f} cm; held")
+            self._stage, self._weigh_t0 = "weighing", self.robot.now()
+        if self.robot.now() - self._weigh_t0 < WEIGH_SETTLE:
+            self.feedback_message = "weighing the object in free air"
+            return Status.RUNNING
+        if dload < -LIFT_OFF:
+            return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"the table still carries {-dload:.2f} N of the lifted "
+                                                                "object: it cannot be weighed to tell its base from a side; held")
+        self._weighs.append(np.asarray(wrench, dtype=float))
+        if len(self._weighs) < WEIGH_FRAMES:
+            return Status.RUNNING
+        self._weighed = (np.mean(self._weighs, axis=0), self._o_G(q))
+        return self._plan(descent_plan, q, WEIGH_LIFT + WEIGH_RETURN, WEIGH_SPEED,
+                          then=self._moves("lowering the weighed object back onto its face", "weigh_lower"))
+
+    def _o_G(self, q: np.ndarray) -> np.ndarray:
+        """The wrist origin in G (constant: the hand is rigid)."""
+        T = self._tcp(q)
+        return T[:3, :3].T @ (self._wrist(q)[:3, 3] - T[:3, 3])
+
+    def _face_verdict(self) -> Status:
+        """Base or side, from the two lengths (:meth:`_landed_face`); held where it cannot tell."""
+        lifted, o_G = self._weighed
+        free = np.asarray(self.contact.free_wrench, dtype=float)
+        c_G, s = weighed_centre([(free[:3], free[3:], o_G), (lifted[:3], lifted[3:], o_G)])
+        weight = float(np.linalg.norm(lifted[:3]))
+        if s < WEIGH_SINGULAR * weight:
+            return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, "the hand turned too little between the two weighings "
+                                                                "to locate the centre of mass: cannot tell the landed face "
+                                                                "from a side; held")
+        T = self._T_land
+        c = T[:3, :3] @ c_G + T[:3, 3]
+        d = c - self._P0
+        across = 2.0 * float(c[2] - self._table_z)
+        along = 2.0 * float(np.linalg.norm(d - d[2] * Z - (d @ self._n) * self._n))
+        self.result().face_lengths = [along, across]
+        if along < MIN_FACE or along > across:
+            return self.fail(FailureCode.WRONG_FACE, f"the landed face is {100 * along:.1f} cm long and the object "
+                                                     f"{100 * across:.1f} cm tall above it: a side, not the base; held")
         return self._done(0.0)
 
     def _passed_start(self, q: np.ndarray) -> bool:
