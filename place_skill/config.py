@@ -55,7 +55,7 @@ class PlaceConfig:
     # on since 2026-12-20 (evening): measured to place as many or more and with fewer unsafe outcomes
     # on the training and unseen objects and in the fault campaign (docs/design.md 12, docs/safety.md)
     verify_contact: bool = True
-    probe_on_low_confidence: bool = False  # off: more boxes placed, more unsafe outcomes (docs/safety.md)
+    probe_on_low_confidence: bool = True  # on since the probe weighs its landing: more placed, 0 unsafe (docs/safety.md)
     edge_offset: float = 0.01  # m between G and the contact point beyond which the object touches with an edge
     flat_shift: float = 0.006  # m the contact point moves inwards when the face lands flat during a pivot
     max_pivot: float = 0.6  # rad of the longest corrective pivot

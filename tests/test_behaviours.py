@@ -936,30 +936,38 @@ def test_a_probe_whose_face_lies_beyond_reach_is_held_not_released_unverified(mo
     assert robot.opened_at is None and robot.stops >= 1 and robot.traj is None
 
 
+def _centre_in_G(robot: FakeRobot, along: float, above: float) -> np.ndarray:
+    """A centre of mass ``above`` m over the corner that first touches the table (``edge_depth``
+    below G) and ``along`` m from it across the pivot's axis, at the hand-over pose, in G."""
+    T = robot.kinematics.tcp_pose(robot.q)
+    n = T[:3, 1] - T[2, 1] * np.array([0.0, 0.0, 1.0])  # the pivot's axis: y_G made horizontal
+    v = np.cross(n / np.linalg.norm(n), [0.0, 0.0, 1.0])  # along the table, across that axis
+    corner = np.array([0.0, 0.0, -robot.edge_depth])  # where it first touches, relative to G (W axes)
+    return T[:3, :3].T @ (corner + along * v + above * np.array([0.0, 0.0, 1.0]))
+
+
+def _with_weight_torque(robot: FakeRobot, w):
+    """The wrist's wrench ``w`` plus the held weight's torque about the wrist, as a real one reads it."""
+    if w is None or robot.gripper_is_open():
+        return w
+    from fakes import WEIGHT
+
+    T = robot.kinematics.tcp_pose(robot.q)
+    c = T[:3, :3] @ robot.c_G + T[:3, 3]
+    o = robot.kinematics.wrist_pose(robot.q)[:3, 3]
+    return w + np.concatenate([np.zeros(3), T[:3, :3].T @ np.cross(c - o, [0.0, 0.0, WEIGHT])])
+
+
 class _Weighted(_PadFilling):
-    """A probed object (pads filled: the estimate is refused) whose centre of mass lies ``above`` m
-    over the corner that first touches the table and ``along`` m from it across the pivot's axis
-    (at the hand-over pose): the wrist also reads the weight's torque, as a real one does, so that
-    the probe can weigh it."""
+    """A probed object (pads filled: the estimate is refused) with its centre of mass where
+    :func:`_centre_in_G` puts it; the wrist reads its torque, so that the probe can weigh it."""
 
     def __init__(self, along: float, above: float, **kw):
         super().__init__(**kw)
-        T = self.kinematics.tcp_pose(self.q)
-        n = T[:3, 1] - T[2, 1] * np.array([0.0, 0.0, 1.0])  # the pivot's axis: y_G made horizontal
-        v = np.cross(n / np.linalg.norm(n), [0.0, 0.0, 1.0])  # along the table, across that axis
-        corner = np.array([0.0, 0.0, -self.edge_depth])  # where it first touches, relative to G (W axes)
-        self.c_G = T[:3, :3].T @ (corner + along * v + above * np.array([0.0, 0.0, 1.0]))
+        self.c_G = _centre_in_G(self, along, above)
 
     def wrench(self):
-        w = super().wrench()
-        if w is None or self.gripper_is_open():
-            return w
-        from fakes import WEIGHT
-
-        T = self.kinematics.tcp_pose(self.q)
-        c = T[:3, :3] @ self.c_G + T[:3, 3]
-        o = self.kinematics.wrist_pose(self.q)[:3, 3]
-        return w + np.concatenate([np.zeros(3), T[:3, :3].T @ np.cross(c - o, [0.0, 0.0, WEIGHT])])
+        return _with_weight_torque(self, super().wrench())
 
 
 @pytest.mark.parametrize("along, above, standing", [(0.02, 0.08, True), (0.09, 0.02, False)])
@@ -1626,9 +1634,14 @@ def test_a_probing_run_confirms_standing_by_a_re_estimate_not_by_the_width_alone
     is placement_unconfirmed, the object held again."""
     import estimators.registry as reg
 
+    class Weighted(_Regripped):  # a box standing on its base: the probe's weighing lets it go on
+        def wrench(self):
+            return _with_weight_torque(self, super().wrench())
+
     est = _refusing_until_regripped_pca(refuse_after)
     monkeypatch.setitem(reg._registered, "refusing_pca", lambda **kw: est)
-    robot = _Regripped(est, theta=0.5, contact_height=CONTACT)
+    robot = Weighted(est, theta=0.5, contact_height=CONTACT, tilt=0.3)  # (a face flat at once: nothing to weigh by)
+    robot.c_G = _centre_in_G(robot, 0.02, 0.08)
     status = tick_until_done(build(robot, estimator="refusing_pca", probe_on_low_confidence=True), robot)
     assert result().strategy == "probe"
     if refuse_after:

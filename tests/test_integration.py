@@ -50,7 +50,7 @@ def test_the_tactile_skill_places_or_fails_safely(lib, arm_poses, name, theta, p
 
 
 def test_the_error_head_refuses_the_estimate_that_would_tip_the_cuboid(lib, arm_poses):
-    r = episode(lib, arm_poses, "cuboid", 60, "tactile", pose=2)
+    r = episode(lib, arm_poses, "cuboid", 60, "tactile", pose=2, probe_on_low_confidence=False)
     assert r.failure_code == "low_confidence" and "off by more than" in r.failure_message and not r.unsafe
 
 

@@ -146,14 +146,16 @@ def add_backend_args(p) -> None:
 
 
 def add_skill_args(p, verify_help: str = "verify (and correct) the tilt at contact") -> None:
-    """``--verify/--no-verify`` (default PlaceConfig's) and ``--probe`` (off, as PlaceConfig's)."""
+    """``--verify/--no-verify`` and ``--probe/--no-probe`` (defaults PlaceConfig's)."""
     from place_skill.config import PlaceConfig
 
     on_off = {True: "on", False: "off"}
     p.add_argument("--verify", action=argparse.BooleanOptionalAction, default=PlaceConfig.verify_contact,
                    help=f"{verify_help} (default {on_off[PlaceConfig.verify_contact]}; --no-verify: the open loop; "
                         "docs/safety.md)")
-    p.add_argument("--probe", action="store_true", help="probe the table on a low-confidence estimate (off by default)")
+    p.add_argument("--probe", action=argparse.BooleanOptionalAction, default=PlaceConfig.probe_on_low_confidence,
+                   help=f"probe the table on a low-confidence estimate (default {on_off[PlaceConfig.probe_on_low_confidence]}; "
+                        "--no-probe: refuse it; docs/safety.md)")
 
 
 def skill_config(a: argparse.Namespace) -> dict:
