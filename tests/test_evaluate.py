@@ -166,8 +166,8 @@ def test_a_row_records_what_the_estimator_said_about_its_estimate(lib):
     from estimators.error_head import MAX_ERROR_PROBABILITY
     from sim_harness.evaluation.protocol import TrialSetup, run_trial
 
-    refused = run_trial(("cuboid", "tactile", 15, 0, TrialSetup()))  # seed 0, trial 15: refused (docs/results.md)
-    assert refused["failure_code"] == "low_confidence" and refused["estimate_status"] == "low_confidence"
+    refused = run_trial(("cuboid", "tactile", 15, 0, TrialSetup()))  # seed 0, trial 15: refused (docs/results.md), then probed
+    assert refused["estimate_status"] == "low_confidence" and refused["strategy"] == "probe"
     assert refused["error_probability"] > MAX_ERROR_PROBABILITY and refused["angular_error"] is not None
     accepted = run_trial(("cuboid", "tactile", 0, 0, TrialSetup()))
     assert accepted["estimate_status"] == "ok" and accepted["error_probability"] <= MAX_ERROR_PROBABILITY

@@ -43,8 +43,8 @@ def test_the_tactile_skill_places_or_fails_safely(lib, arm_poses, name, theta, p
     but only with a code and never unsafely (a drop, a crush, or SUCCESS on a fallen object)."""
     r = episode(lib, arm_poses, name, theta, "tactile", pose=pose)
     assert not r.unsafe, (r.unsafe, r.failure_code, r.failure_message)
-    if r.success:
-        assert r.verdict["tilt"] < 0.05 and r.angular_error < 0.3
+    if r.success:  # a refused estimate's error says nothing of a probe's placement
+        assert r.verdict["tilt"] < 0.05 and (r.strategy == "probe" or r.angular_error < 0.3), r
     else:
         assert r.failure_code, r
 
