@@ -137,8 +137,6 @@ class RayBackend:
         try:
             self._init()
         except ConnectionError as exc:
-            if isinstance(exc, ClusterUnreachableError):
-                raise
             raise ClusterUnreachableError(f"Ray could not join a cluster at {self.address}: {exc}") from None
 
     def _init(self) -> None:

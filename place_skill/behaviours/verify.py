@@ -98,6 +98,10 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._reactions = _reaction_log()  # the reaction frames of the press (and its slides)
         self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
         self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
+        self._T_land: np.ndarray | None = None  # T_WG where a probe's face landed (_landed_face)
+        self._weighs: list[np.ndarray] = []  # the free-air wrenches of a probe's weighing
+        self._weighed: tuple[np.ndarray, np.ndarray] | None = None  # (their mean, the wrist origin in G)
+        self._weigh_t0 = 0.0  # s: when the weighing's lift ended
         self._tactile_guard, self._wrench_guard = self.guards()
         self._frame: tuple[np.ndarray | None, np.ndarray | None] = (None, None)  # the tick's (q, wrench)
         self._tick_poses: list[np.ndarray | None] = [None, None]  # T_WG, T_W,wrist at the tick's q (_pose)
@@ -136,10 +140,14 @@ class VerifyAndCorrect(PhaseBehaviour):
             self._tick_poses[slot] = _read_only(pose(q))
         return self._tick_poses[slot]
 
+    def _o_G(self, q: np.ndarray) -> np.ndarray:
+        """The wrist origin in G (constant: the hand is rigid)."""
+        T = self._tcp(q)
+        return T[:3, :3].T @ (self._wrist(q)[:3, 3] - T[:3, 3])
+
     def _reaction(self, q: np.ndarray, wrench: np.ndarray):
         """The table's reaction in G (force, torque about the wrist origin, that origin in G)."""
-        T = self._tcp(q)
-        return reaction(wrench, self.contact.free_wrench, T[:3, :3].T @ (self._wrist(q)[:3, 3] - T[:3, 3]))
+        return reaction(wrench, self.contact.free_wrench, self._o_G(q))
 
     def _dload(self, q: np.ndarray, wrench: np.ndarray) -> float:
         """N the wrist's load changed since free air: minus the table force."""
@@ -582,8 +590,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         free-air one before the contact), lowers it back, and goes on only if the face is the base."""
         if self.result().strategy != "probe":
             return self._done(0.0)
-        self._T_land = self._tcp(q).copy()
-        self._weighs: list[np.ndarray] = []
+        self._T_land, self._weighs = self._tcp(q).copy(), []
         return self._plan(retreat_plan, q, WEIGH_LIFT, WEIGH_SPEED,
                           then=self._moves("lifting the landed object to weigh it", "weigh_lift"))
 
@@ -618,11 +625,6 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._weighed = (np.mean(self._weighs, axis=0), self._o_G(q))
         return self._plan(descent_plan, q, WEIGH_LIFT + WEIGH_RETURN, WEIGH_SPEED,
                           then=self._moves("lowering the weighed object back onto its face", "weigh_lower"))
-
-    def _o_G(self, q: np.ndarray) -> np.ndarray:
-        """The wrist origin in G (constant: the hand is rigid)."""
-        T = self._tcp(q)
-        return T[:3, :3].T @ (self._wrist(q)[:3, 3] - T[:3, 3])
 
     def _face_verdict(self) -> Status:
         """Base or side, from the two lengths (:meth:`_landed_face`); held where it cannot tell."""
