@@ -13,11 +13,11 @@ STREAMS = ("joints", "left", "right", "wrench", "mocap")
 
 
 def tree_snapshot(root, running: bool) -> str:
-    """JSON: the subtree's status, the running behaviour and each phase's status."""
+    """JSON: the subtree's status, the running behaviour and each phase's status (the leaves)."""
     return json.dumps({
         "status": root.status.name, "running": running,
         "tip": root.tip().name if root.tip() is not None else None,
-        "phases": [{"name": c.name, "status": c.status.name} for c in root.children],
+        "phases": [{"name": c.name, "status": c.status.name} for c in root.iterate() if not c.children],
     })
 
 

@@ -60,6 +60,8 @@ class PlaceConfig:
     flat_shift: float = 0.006  # m the contact point moves inwards when the face lands flat during a pivot
     max_pivot: float = 0.6  # rad of the longest corrective pivot
     pivot_speed: float = 0.1  # rad/s
+    # a probe's landing on a side (wrong_face) lifted, turned base down and placed again (0: held)
+    max_reorientations: int = 1
     max_corrections: int = 4  # contacts the verification may locate: the first, then after each lift-off or overload
     # release
     support_fraction: float = 0.6  # of the object's weight the table must carry before opening
@@ -110,7 +112,7 @@ RANGES: dict[str, tuple] = {
     "descent_speed": (1e-3, CARTESIAN_SPEED_LIMIT, "float"), "max_travel": (1e-3, 0.6, "float"),
     "force_limit": (1.0, 200.0, "float"), "tactile_only_contact": (0, 1, "bool"), "wrist_only_contact": (0, 1, "bool"), "verify_contact": (0, 1, "bool"), "probe_on_low_confidence": (0, 1, "bool"),
     "edge_offset": (1e-3, 0.1, "float"), "flat_shift": (1e-3, 0.05, "float"), "max_pivot": (0.05, 1.5, "float"),
-    "pivot_speed": (0.01, 1.0, "float"), "max_corrections": (0, 10, "int"),
+    "pivot_speed": (0.01, 1.0, "float"), "max_corrections": (0, 10, "int"), "max_reorientations": (0, 3, "int"),
     "retouch": (0, 1, "bool"), "stay_tilt": (0.05, 1.5, "float"),
     "support_fraction": (0.0, 1.0, "float"), "drop_fraction": (0.05, 1.0, "float"), "retreat_distance": (0.0, 0.5, "float"),
     "retreat_speed": (1e-3, CARTESIAN_SPEED_LIMIT, "float"), "estimate_timeout": (0.1, 600.0, "float"),

@@ -5,7 +5,8 @@ Parameters (read): ``estimator``, ``contact_threshold``, ``descent_speed``, ``ma
 ``retreat_distance``, ``verify_contact``, ``probe_on_low_confidence`` (see ``place_skill.config``).
 Outputs (written): ``estimate`` (``estimators.Estimate``), ``observation``
 (``estimators.Observation``), ``correction`` (:class:`Correction`), ``contact`` (:class:`Contact`),
-``result`` (:class:`PlaceResult`), ``error`` (``place_skill.errors.Failure``).
+``reorientation`` (an ``estimators.Estimate`` from a probe's weighed landing on a side, for
+``behaviours.reorient.TurnBaseDown``), ``result`` (:class:`PlaceResult`), ``error`` (``place_skill.errors.Failure``).
 ``read(namespace, key)`` and ``read_result(namespace)`` are the one way to read them from outside.
 """
 
@@ -20,17 +21,18 @@ from place_skill.config import (
     BLACKBOARD_PARAMETERS as PARAMETERS,  # the owner of the parameter names
 )
 
-OUTPUTS = ("estimate", "observation", "correction", "contact", "result", "error")
+OUTPUTS = ("estimate", "observation", "correction", "contact", "reorientation", "result", "error")
 
 # phase -> (keys read, keys written); each behaviour registers exactly these
 PORTS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    "estimate": (PARAMETERS, ("estimate", "observation", "correction", "contact", "result", "error")),
+    "estimate": (PARAMETERS, ("estimate", "observation", "correction", "contact", "reorientation", "result", "error")),
     "align": (("estimate", "max_travel"), ("correction", "result", "error")),
     "lower": (("contact_threshold", "descent_speed", "max_travel", "estimate"), ("contact", "result", "error")),
     "verify": (("verify_contact", "contact_threshold", "descent_speed", "max_travel", "estimate", "contact"),
-               ("contact", "correction", "result", "error")),
+               ("contact", "correction", "reorientation", "result", "error")),
     "release": (("retreat_distance", "contact_threshold", "contact", "estimate"), ("result", "error")),
     "timeout": ((), ("result", "error")),
+    "reorient": (("reorientation",), ("estimate", "reorientation", "result", "error")),
 }
 
 
@@ -69,7 +71,8 @@ class PlaceResult:
 
     estimator: str
     success: bool = False
-    strategy: str = "estimate"  # estimate | probe (contact-based, when the estimate was low_confidence)
+    strategy: str = "estimate"  # estimate | probe (contact-based, when the estimate was low_confidence) |
+    # reoriented (a probe landed a side; placed again with the base its weighing found turned down)
     z_p_G: list[float] | None = None
     confidence: float | None = None
     estimated_at: float | None = None
@@ -81,6 +84,7 @@ class PlaceResult:
     touched_table: bool = False
     stay_tilt: float | None = None  # rad from vertical of the placing axis re-estimated after the release (0..pi/2)
     face_lengths: list[float] | None = None  # m: a probe's landed face along the table, the object across it (weighed)
+    reorientations: int = 0  # times a side landing was turned base down and placed again (TurnBaseDown)
     retouch_offset: float | None = None  # m the re-closed fingers stopped narrower than they held the object
     failure_code: str | None = None
     failure_message: str | None = None

@@ -976,9 +976,11 @@ def test_a_probe_weighs_the_landed_object_and_holds_it_when_a_side_landed(along,
     safety.md: a box stands on its smaller face). Its centre of mass 8 cm above the corner it first
     touched with and 2 cm along the face: the face is the base (2 x 2 cm long, the object 2 x 8 cm
     tall above it), placed. 2 cm above and 9 cm along: a side, held with ``wrong_face`` and never
-    released. The probe lifts the object 1 cm to weigh it, then lowers it back onto the face."""
+    released (with the turn base down off: the test below). The probe lifts the object 1 cm to
+    weigh it, then lowers it back onto the face."""
     robot = _Weighted(along, above, theta=0.5, contact_height=CONTACT, tilt=0.3)
-    root = build(robot, probe_on_low_confidence=True, retouch=False)  # (the pad-filling patch gives a re-touch no axis)
+    root = build(robot, probe_on_low_confidence=True, retouch=False,  # (the pad-filling patch gives a re-touch no axis)
+                 max_reorientations=0)
     status = tick_until_done(root, robot)
     r = result()
     assert r.strategy == "probe" and r.face_lengths is not None and len(r.contact_tilts) == 1
@@ -991,6 +993,79 @@ def test_a_probe_weighs_the_landed_object_and_holds_it_when_a_side_landed(along,
     e = error()
     assert e.code.value == "wrong_face" and e.phase == "verify" and along > across, e
     assert robot.opened_at is None and robot.stops >= 1 and not r.success
+
+
+def test_a_side_landing_is_lifted_turned_base_down_and_placed_again():
+    """The side landing of the test above with ``max_reorientations`` 1 (the default): verify lifts
+    the object clear of the table and hands ``TurnBaseDown`` the base normal (normal to the pads'
+    y_G and to the landed side), which the align - lower - verify sequence then places; the
+    result says ``reoriented``. Every other failure, and a second side, pass through (next test)."""
+    robot = _Weighted(0.09, 0.02, theta=0.5, contact_height=CONTACT, tilt=0.3)
+    root = build(robot, probe_on_low_confidence=True, retouch=False)
+    heights, phases = [], []
+
+    def watch(tree) -> None:
+        heights.append(float(robot.kinematics.tcp_pose(robot.q)[2, 3]))
+        tip = tree.tip()
+        phases.append(getattr(tip, "phase", "") if tip is not None else "")
+    assert tick_until_done(root, robot, on_tick=watch) is Status.SUCCESS, error()
+    r = result()
+    assert r.strategy == "reoriented" and r.reorientations == 1 and r.success
+    z_p = np.asarray(r.z_p_G)
+    assert abs(z_p[1]) < 1e-9 and abs(np.linalg.norm(z_p) - 1.0) < 1e-9  # normal to the pads' axis y_G
+    first_verify = phases.index("verify")
+    turn = phases.index("align")  # the probe skipped its alignment within a tick: this is the turn's
+    assert first_verify < turn < phases.index("verify", turn) < phases.index("release")
+    assert max(heights[first_verify:turn]) > heights[first_verify] + 0.03  # lifted clear before turning
+    assert robot.opened_at is not None
+
+
+def test_turn_base_down_restarts_only_a_wrong_face_that_left_a_reorientation():
+    """The decorator alone: a child failing ``wrong_face`` with a ``reorientation`` on the
+    blackboard is run again with it as the estimate, at most ``max_reorientations`` times; one
+    failing any other way, or ``wrong_face`` without a reorientation, fails through unchanged."""
+    import py_trees
+
+    from estimators.types import Estimate, frame_from_normal
+    from estimators.types import Status as EstStatus
+    from place_skill.behaviours import TurnBaseDown
+    from place_skill.errors import Failure, FailureCode
+    from place_skill.ports import PlaceResult
+
+    ns = "/turn_test"
+    bb = py_trees.blackboard.Client(name="turn_test", namespace=ns)
+    for k in ("error", "reorientation", "estimate", "result"):
+        bb.register_key(k, access=py_trees.common.Access.WRITE)
+
+    class Fails(py_trees.behaviour.Behaviour):
+        def __init__(self, code, leave):
+            super().__init__("Fails")
+            self.code, self.leave, self.runs = code, leave, 0
+
+        def initialise(self):
+            self.runs += 1
+
+        def update(self):
+            bb.error = Failure(self.code, "failed", "verify")
+            bb.result.failure_code = self.code.value
+            bb.reorientation = Estimate(EstStatus.OK, frame_from_normal(np.array([1.0, 0.0, 0.0]))) if self.leave else None
+            return py_trees.common.Status.FAILURE
+
+    for code, leave, most, runs in [(FailureCode.WRONG_FACE, True, 1, 2), (FailureCode.WRONG_FACE, True, 2, 3),
+                                    (FailureCode.WRONG_FACE, False, 1, 1), (FailureCode.TILT_UNCORRECTED, True, 1, 1),
+                                    (FailureCode.WRONG_FACE, True, 0, 1)]:
+        bb.result, bb.estimate, bb.error, bb.reorientation = PlaceResult(estimator="tactile"), None, None, None
+        child = Fails(code, leave)
+        turn = TurnBaseDown("turn", child, most, ns)
+        for _ in range(10):
+            turn.tick_once()
+            if turn.status is py_trees.common.Status.FAILURE:
+                break
+        assert turn.status is py_trees.common.Status.FAILURE and child.runs == runs, (code, leave, most, child.runs)
+        assert bb.result.failure_code == code.value and bb.result.reorientations == runs - 1
+        if runs > 1:
+            assert bb.result.strategy == "reoriented" and np.allclose(bb.estimate.z_p_G, [1.0, 0.0, 0.0])
+        assert bb.reorientation is None  # consumed (or never left): a later run never reads a stale one
 
 
 def test_probing_without_a_wrist_sensor_is_refused_before_any_motion():

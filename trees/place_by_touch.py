@@ -13,6 +13,7 @@ from place_skill.behaviours import (
     EstimatePlacingNormal,
     LowerUntilContact,
     ReleaseAndRetract,
+    TurnBaseDown,
     VerifyAndCorrect,
 )
 from place_skill.config import (
@@ -34,7 +35,9 @@ def create_place_by_touch(
     estimator_cache: dict | None = None,
     **config,
 ) -> py_trees.behaviour.Behaviour:
-    """A memory Sequence of the five phases, each under a Timeout on the robot's clock.
+    """A memory Sequence of the five phases, each under a Timeout on the robot's clock; align,
+    lower and verify under :class:`~place_skill.behaviours.TurnBaseDown`, which runs them again,
+    base down, after a probe landed a box on a side (``max_reorientations`` times at most).
 
     Buildable without ROS or a simulator (pass ``robot`` here or later via ``tree.setup(robot=...)``);
     nothing in it is robot-specific: it reads the robot through the ``Robot`` protocol.
@@ -56,14 +59,19 @@ def create_place_by_touch(
         writer.set(key, value, overwrite=key in config)
     common = {"namespace": namespace, "config": cfg, "robot": robot, "executor": executor}
     cache = {} if estimator_cache is None else estimator_cache
-    phases = [
-        (EstimatePlacingNormal("EstimatePlacingNormal", cache=cache, **common), cfg.estimate_timeout),
-        (AlignObject("AlignObject", placing_configurations=placing_configurations, cache=cache, **common), cfg.align_timeout),
-        (LowerUntilContact("LowerUntilContact", cache=cache, **common), cfg.lower_timeout),
-        (VerifyAndCorrect("VerifyAndCorrect", **common), cfg.verify_timeout),
-        (ReleaseAndRetract("ReleaseAndRetract", cache=cache, **common), cfg.release_timeout),
-    ]
+
+    def timed(b: py_trees.behaviour.Behaviour, duration: float) -> ClockTimeout:
+        return ClockTimeout(f"{b.name}Timeout", b, duration, namespace, clock=clock or (robot.now if robot else None))
+
+    placing = py_trees.composites.Sequence(name="AlignLowerVerify", memory=True, children=[
+        timed(AlignObject("AlignObject", placing_configurations=placing_configurations, cache=cache, **common), cfg.align_timeout),
+        timed(LowerUntilContact("LowerUntilContact", cache=cache, **common), cfg.lower_timeout),
+        timed(VerifyAndCorrect("VerifyAndCorrect", **common), cfg.verify_timeout),
+    ])
     seq = py_trees.composites.Sequence(name=name, memory=True)
-    for b, t in phases:
-        seq.add_child(ClockTimeout(f"{b.name}Timeout", b, t, namespace, clock=clock or (robot.now if robot else None)))
+    seq.add_children([
+        timed(EstimatePlacingNormal("EstimatePlacingNormal", cache=cache, **common), cfg.estimate_timeout),
+        TurnBaseDown("TurnBaseDown", placing, cfg.max_reorientations, namespace),
+        timed(ReleaseAndRetract("ReleaseAndRetract", cache=cache, **common), cfg.release_timeout),
+    ])
     return seq

@@ -5,13 +5,16 @@
 3. :class:`LowerUntilContact` - descend until tactile, force and motion agree on a contact
 4. :class:`VerifyAndCorrect` - measure the tilt at contact; lift, correct, lower again if needed
 5. :class:`ReleaseAndRetract` - open only when the table carries the object, leave when it stayed
+
+:class:`TurnBaseDown` runs 2-4 again, base down, after a probe landed a box on a side.
 """
 
 from place_skill.behaviours.align import AlignObject
 from place_skill.behaviours.descent import LowerUntilContact
 from place_skill.behaviours.estimate import EstimatePlacingNormal
 from place_skill.behaviours.release import ReleaseAndRetract
+from place_skill.behaviours.reorient import TurnBaseDown
 from place_skill.behaviours.timeout import ClockTimeout
 from place_skill.behaviours.verify import VerifyAndCorrect
 
-__all__ = ["AlignObject", "ClockTimeout", "EstimatePlacingNormal", "LowerUntilContact", "ReleaseAndRetract", "VerifyAndCorrect"]
+__all__ = ["AlignObject", "ClockTimeout", "EstimatePlacingNormal", "LowerUntilContact", "ReleaseAndRetract", "TurnBaseDown", "VerifyAndCorrect"]

@@ -36,6 +36,7 @@ from estimators.types import Observation
 from estimators.window import window_estimate
 from motion.descent import descent_plan
 from place_skill.behaviours.base import PhaseBehaviour
+from place_skill.behaviours.reorient import STRATEGY as REORIENTED
 from place_skill.behaviours.slip_watch import SLIP_WINDOW, SlipWatch
 from place_skill.contact import ContactConfig, ContactDetector
 from place_skill.contact_point import contact_point, reaction
@@ -192,7 +193,7 @@ class Descent:
             return self._end(contact=self._contact(q))
         dF = d.last_force_change
         if r.has_wrench and dF is not None and dF < -PRESS_FORCE:
-            if self._gone == 0 and self.phase.config.wrist_only_contact and callable(getattr(r, "loosen_grip", None)):
+            if self._gone == 0 and self._wrist_only() and callable(getattr(r, "loosen_grip", None)):
                 return self._end(contact=self._contact(q, pads_agree=False))
             return self._end(code=FailureCode.SENSOR_INVALID,
                              message=f"implausible contact: the wrist's load dropped by {-dF:.1f} N but the pads did not agree "
@@ -213,6 +214,14 @@ class Descent:
         self._confirming_since = None
         d.unfreeze()
         return self._go_on(q)
+
+    def _wrist_only(self) -> bool:
+        """May a press the pads do not confirm be a contact (released only after the loose-grip
+        test)? With ``wrist_only_contact``, and always for a box turned base down after a side
+        landing (``TurnBaseDown``): what made the wrist's press alone unsafe were side landings
+        of wrong estimates, and this estimate comes from a weighed side (a Cheez-It turned base
+        down touched with the pads at +2.7 / +3.1 sigma, measured)."""
+        return bool(self.phase.config.wrist_only_contact) or self.phase.result().strategy == REORIENTED
 
     def _go_on(self, q: np.ndarray) -> Outcome | None:
         """Resume the descent for the rest of its travel from ``q`` (none left: no table contact)."""

@@ -47,7 +47,7 @@ class EstimatePlacingNormal(PhaseBehaviour):
 
     def _start(self) -> None:
         self.blackboard.set("result", PlaceResult(estimator=str(self.param("estimator"))))
-        for k in ("estimate", "observation", "correction", "contact", "error"):
+        for k in ("estimate", "observation", "correction", "contact", "reorientation", "error"):
             self.blackboard.set(k, None)
         self._window: list[Observation] = []
         self._tactile_guard, self._wrench_guard = self.guards()

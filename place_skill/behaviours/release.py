@@ -92,6 +92,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         self._open_done_at = None
         self._alarms = self._pushes = 0
         self._force = None
+        self._held_frames = []  # the held object before the release, for a reoriented run's re-touch (Retouch)
         if (why := validate_parameter("retreat_distance", self.param("retreat_distance"))) is not None:
             self._error = (FailureCode.BAD_PARAMETER, why)
             return
@@ -150,6 +151,9 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
                     self._reseated, self._stage = True, "reseating"
                     return self._reseat(q)
                 return self.fail(FailureCode.NOT_SUPPORTED, why)
+            if not self._hold_reference(tactile):
+                self.feedback_message = "reading the held object before the release"
+                return Status.RUNNING
             self._closed_at, self._open_force = self.robot.gripper_opening(), f
             if self._loosen():
                 return Status.RUNNING

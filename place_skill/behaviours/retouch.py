@@ -1,6 +1,10 @@
 """The release's re-touch (``ReleaseAndRetract``, step 5): after the stay time the fingers close
 on the object again; where they stop and what the run's estimator says of the re-gripped object
-decide whether it stood still (``_stay_estimator`` says which estimator asks). Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
+decide whether it stood still (``_stay_estimator`` says which estimator asks). For a box turned
+base down after a side landing (``TurnBaseDown``) the run's estimator could not read the object
+(its first estimate was refused): its answer for the re-gripped object is compared with its answer
+for the same object held on the table just before the release (``_hold_reference``), not with the
+vertical (a standing Cheez-It came back 1.15 rad "from vertical", measured). Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
 whose state (``contact``, ``_closed_at``, ``_stage``) and ``run_estimator`` it uses."""
 
 from __future__ import annotations
@@ -11,6 +15,7 @@ from py_trees.common import Status
 from estimators.types import Observation
 from estimators.window import window_estimate
 from motion.rotation import Z
+from place_skill.behaviours.reorient import STRATEGY as REORIENTED
 from place_skill.errors import FailureCode
 
 RETOUCH_TIMEOUT = 1.5  # s the re-closing fingers have to find the object again (they close from open in ~0.9 s)
@@ -21,6 +26,22 @@ TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that co
 
 
 class Retouch:
+    def _hold_reference(self, tactile) -> bool:
+        """Before the release, the object held with the table carrying it: collect STAY_FRAMES
+        frames for the re-touch's relative judgement, where it applies (a reoriented run with a
+        re-touch and a stay estimator). True once collected or not needed."""
+        if self.result().strategy != REORIENTED or not self.config.retouch or (est := self._stay_estimator()) is None:
+            return True
+        self._held_frames.append(self._observation(est, tactile))
+        return len(self._held_frames) >= STAY_FRAMES
+
+    def _observation(self, est, tactile) -> Observation:
+        q = self.robot.joint_positions()
+        R_WG = self.robot.kinematics.tcp_pose(q)[:3, :3]
+        mocap = self.robot.mocap() if est.needs_mocap else None
+        return Observation(np.asarray(tactile, dtype=float), R_WG, self.contact.free_wrench if est.needs_wrench else None,
+                           self.robot.now(), mocap, self.robot.pad_layout)
+
     def _begin_retouch(self) -> None:
         """Close the fingers again and start watching where they stop."""
         self.robot.close_gripper()
@@ -58,11 +79,7 @@ class Retouch:
         elif not self._touching(tactile):
             return self.fail(FailureCode.OBJECT_MOVED, "the re-closing pads found nothing: the object fell after the release")
         if (est := self._stay_estimator()) is not None:
-            q = self.robot.joint_positions()
-            R_WG = self.robot.kinematics.tcp_pose(q)[:3, :3]
-            mocap = self.robot.mocap() if est.needs_mocap else None
-            self._regrip.append(Observation(np.asarray(tactile, dtype=float), R_WG, self.contact.free_wrench if est.needs_wrench else None, now, mocap,
-                                            self.robot.pad_layout))
+            self._regrip.append(self._observation(est, tactile))
             if len(self._regrip) < STAY_FRAMES:
                 self.feedback_message = "re-estimating the standing object"
                 return Status.RUNNING
@@ -74,11 +91,20 @@ class Retouch:
             # the axis, not the direction: with the table carrying the object, gravity no longer tells
             # the estimators which end is down (a standing cuboid came back 2.50 rad "from vertical");
             # a fall turns the axis by ~90 deg, which this still sees
-            tilt = float(np.arccos(np.clip(abs((R_WG @ again.z_p_G) @ Z), 0.0, 1.0)))
+            axis = self._regrip[-1].R_WG @ again.z_p_G
+            reference, against = Z, "from vertical"
+            if self._held_frames:
+                before = window_estimate(est, self._held_frames, self.config.estimate_max_jump)
+                if not before.ok:
+                    return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"the estimate of the object held before the release "
+                                                                        f"came back {before.status.value} ({before.reason}): "
+                                                                        "nothing to compare the re-gripped one with; it is held again")
+                reference, against = self._held_frames[-1].R_WG @ before.z_p_G, "from where it was held before the release"
+            tilt = float(np.arccos(np.clip(abs(axis @ reference), 0.0, 1.0)))
             self.result().stay_tilt = tilt
             if tilt > self.config.stay_tilt:
                 return self.fail(FailureCode.OBJECT_MOVED, f"re-estimated after the release, the placing axis is "
-                                                           f"{tilt:.2f} rad from vertical (> {self.config.stay_tilt}): "
+                                                           f"{tilt:.2f} rad {against} (> {self.config.stay_tilt}): "
                                                            "the object fell over; it is held again")
         self.robot.open_gripper()
         self._stage = "reopening"

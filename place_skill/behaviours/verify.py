@@ -29,12 +29,15 @@ from collections.abc import Callable
 import numpy as np
 from py_trees.common import Status
 
+from estimators.types import Estimate, frame_from_normal
+from estimators.types import Status as EstStatus
 from motion.descent import cartesian_line, descent_plan, retreat_plan
 from motion.errors import MotionError
 from motion.hand_geometry import lowest_point
 from motion.pivot import pivot_path, pivot_pose
 from motion.rotation import Z, cross3, rotation_angle, rotation_to_axis_angle
 from place_skill.behaviours.base import PhaseBehaviour
+from place_skill.box_faces import base_normal, turning_radius
 from place_skill.contact_point import MIN_FORCE, ContactFit, LaggedFit, reaction, weighed_centre
 from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState
@@ -76,6 +79,8 @@ WEIGH_FRAMES = 10  # frames of free-air wrench averaged
 WEIGH_SINGULAR = 0.03  # of the weight: the weighing's smallest singular value below this (the hand turned
 # less than ~2.4 deg since the free-air reading before the contact) leaves the centre's height unknown
 MIN_FACE = 0.02  # m: a landed face shorter than this (the centre of mass above the corner) is no base
+TURN_CLEARANCE = 0.03  # m the turning box keeps above the table (TurnBaseDown: lifted before the turn)
+MAX_TURN_LIFT = 0.25  # m a side landing is lifted at most to be turned base down
 HAND_CLEARANCE = 0.004  # m the hand's lowest point keeps above the located contact while pivoting:
 # past it the palm or a finger would touch, which the wrist reads as the face landing (measured:
 # a palm corner met the table at 16.6 and 22.5 deg of a turn the wrong way, both read as landings)
@@ -102,6 +107,8 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._weighs: list[np.ndarray] = []  # the free-air wrenches of a probe's weighing
         self._weighed: tuple[np.ndarray, np.ndarray] | None = None  # (their mean, the wrist origin in G)
         self._weigh_t0 = 0.0  # s: when the weighing's lift ended
+        self._turn: tuple[Estimate, str] | None = None  # (base-down estimate, why) while lifting a side to turn it
+        self._turn_height = np.inf  # m (W z) G must reach before the side landing can turn
         self._tactile_guard, self._wrench_guard = self.guards()
         self._frame: tuple[np.ndarray | None, np.ndarray | None] = (None, None)  # the tick's (q, wrench)
         self._tick_poses: list[np.ndarray | None] = [None, None]  # T_WG, T_W,wrist at the tick's q (_pose)
@@ -227,6 +234,8 @@ class VerifyAndCorrect(PhaseBehaviour):
             return self._returning(q, wrench)
         if self._stage in ("weigh_lift", "weighing", "weigh_lower"):
             return self._weighing(q, wrench)
+        if self._stage == "turn_lift":
+            return self._lifting_to_turn(q, wrench)
         return self._pivoting(q, wrench)
 
     def _wiggling(self, q: np.ndarray, wrench: np.ndarray) -> Status:
@@ -603,7 +612,7 @@ class VerifyAndCorrect(PhaseBehaviour):
             if self._stage == "weigh_lower" and -dload >= LAND_FORCE:  # back on its face (the object may have
                 self.robot.stop()  # shifted in the hand while lifted: going back by the lift alone pressed 22 N)
                 self._moving = False
-                return self._face_verdict()
+                return self._face_verdict(q)
             if state is MotionState.RUNNING:
                 return Status.RUNNING
             self._moving = False
@@ -626,8 +635,9 @@ class VerifyAndCorrect(PhaseBehaviour):
         return self._plan(descent_plan, q, WEIGH_LIFT + WEIGH_RETURN, WEIGH_SPEED,
                           then=self._moves("lowering the weighed object back onto its face", "weigh_lower"))
 
-    def _face_verdict(self) -> Status:
-        """Base or side, from the two lengths (:meth:`_landed_face`); held where it cannot tell."""
+    def _face_verdict(self, q: np.ndarray) -> Status:
+        """Base or side, from the two lengths (:meth:`_landed_face`); held where it cannot tell. A
+        side is turned base down where it can be (:meth:`_turn_base_down`)."""
         lifted, o_G = self._weighed
         free = np.asarray(self.contact.free_wrench, dtype=float)
         c_G, s = weighed_centre([(free[:3], free[3:], o_G), (lifted[:3], lifted[3:], o_G)])
@@ -643,9 +653,59 @@ class VerifyAndCorrect(PhaseBehaviour):
         along = 2.0 * float(np.linalg.norm(d - d[2] * Z - (d @ self._n) * self._n))
         self.result().face_lengths = [along, across]
         if along < MIN_FACE or along > across:
-            return self.fail(FailureCode.WRONG_FACE, f"the landed face is {100 * along:.1f} cm long and the object "
-                                                     f"{100 * across:.1f} cm tall above it: a side, not the base; held")
+            side = f"the landed face is {100 * along:.1f} cm long and the object {100 * across:.1f} cm tall above it: a side, not the base"
+            if along < MIN_FACE:  # the centre of mass above a corner: no side of a box
+                return self.fail(FailureCode.WRONG_FACE, f"{side}; held")
+            return self._turn_base_down(q, c_G, along, across, side)
         return self._done(0.0)
+
+    def _turn_base_down(self, q: np.ndarray, c_G: np.ndarray, along: float, across: float, side: str) -> Status:
+        """A box on a side: its base is the face pair normal to the pads and to that side
+        (``box_faces.base_normal``). Lift it until it can turn about the grasp axis clear of the
+        table; :meth:`_lifting_to_turn` then hands the base-down estimate to ``TurnBaseDown``.
+        Held where the side is not normal to the pads, no turn is left, or the lift is too high."""
+        if self.result().reorientations >= self.config.max_reorientations:
+            return self.fail(FailureCode.WRONG_FACE, f"{side}; held ({self.result().reorientations} reorientation(s) spent)")
+        T = self._tcp(q)
+        z_p = base_normal(T[:3, :3].T @ Z, c_G)
+        if z_p is None:
+            return self.fail(FailureCode.WRONG_FACE, f"{side}, and not normal to the pads: no base to turn down; held")
+        lift = max(WEIGH_LIFT, self._table_z + turning_radius(c_G, along, across) + TURN_CLEARANCE - float(T[2, 3]))
+        if lift > MAX_TURN_LIFT:
+            return self.fail(FailureCode.WRONG_FACE, f"{side}; turning it base down needs a {100 * lift:.0f} cm lift "
+                                                     f"(> {100 * MAX_TURN_LIFT:.0f}): held")
+        e = self.get("estimate")
+        self._turn = (Estimate(EstStatus.OK, frame_from_normal(z_p), None, f"base normal from a side landing ({side})",
+                               e.estimator if e is not None else "", {"source": "side_landing"}), side)
+
+        def failed(exc: Exception, q: np.ndarray, wrench: np.ndarray) -> Status:
+            return self.fail(FailureCode.WRONG_FACE, f"{side}; cannot lift it {100 * lift:.0f} cm to turn it "
+                                                     f"({type(exc).__name__}: {exc}): held")
+        self._turn_height = float(T[2, 3]) + lift - 1e-3  # m (W z) G must reach
+        return self._plan(_turn_lift, q, lift, self.config.retreat_speed,
+                          then=self._moves("lifting the object to turn its base down", "turn_lift"), failed=failed)
+
+    def _lifting_to_turn(self, q: np.ndarray, wrench: np.ndarray) -> Status:
+        """Lifting a side landing (:meth:`_turn_base_down`): once up and carrying the object's whole
+        weight again, leave the base-down estimate on ``reorientation`` and fail ``wrong_face``."""
+        dload = self._dload(q, wrench)
+        if dload < -self.config.force_limit:
+            return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while lifting a side landing")
+        state, why = self.robot.motion_state()
+        if state is MotionState.RUNNING:
+            return Status.RUNNING
+        self._moving = False
+        if state is not MotionState.DONE:
+            return self.fail(FailureCode.MOTION_FAILED, f"lifting a side landing {state.value}: {why}")
+        turned, side = self._turn
+        if (z := float(self._tcp(q)[2, 3])) < self._turn_height:
+            return self.fail(FailureCode.WRONG_FACE, f"{side}; the arm lifted it only to {100 * (z - self._table_z):.0f} cm "
+                                                     f"above the table, {100 * (self._turn_height - z):.0f} cm short of turning it: held")
+        if abs(dload) > LIFT_OFF * 3:
+            return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"{side}; lifted to turn it, the wrist's load is {dload:+.2f} N "
+                                                                "off the object's weight: not held as before; held")
+        self.blackboard.set("reorientation", turned)
+        return self.fail(FailureCode.WRONG_FACE, f"{side}; lifted to turn its base down")
 
     def _passed_start(self, q: np.ndarray) -> bool:
         """On the way back: has G turned past its orientation at the contact (about -n)?"""
@@ -663,6 +723,15 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     """``a``, made read-only (a pose shared by a tick's readers must not be changed by one)."""
     a.flags.writeable = False
     return a
+
+
+def _turn_lift(kinematics, q: np.ndarray, lift: float, speed: float):
+    """G straight up by ``lift`` m with the arm (the lift joint of a robot with one is often near its
+    top after a short descent: a lift-joint move is clipped there), else with the lift joint."""
+    try:
+        return cartesian_line(kinematics, q, Z, lift, speed)
+    except MotionError:
+        return retreat_plan(kinematics, q, lift, speed)
 
 
 def _slide(kinematics, q: np.ndarray, directions: tuple[np.ndarray, ...], lengths: tuple[float, ...]):
