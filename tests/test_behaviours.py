@@ -1068,6 +1068,69 @@ def test_turn_base_down_restarts_only_a_wrong_face_that_left_a_reorientation():
         assert bb.reorientation is None  # consumed (or never left): a later run never reads a stale one
 
 
+@pytest.mark.parametrize("fell", [False, True])
+def test_a_probes_re_touch_judges_the_object_against_how_it_was_held(monkeypatch, fell):
+    """A probe's estimator could not read the object (its first estimate was refused); at the
+    re-touch it answers, but its axis is 1 rad off the vertical for the standing object (as the
+    network's for a standing Cheez-It, 0.76-1.28 rad, measured). The re-touch compares the
+    re-gripped object with the same estimator's answer for the object held before the release:
+    the same answer is a standing object (SUCCESS, the vertical rule would have said it fell); an
+    answer turned by pi/2 after the re-grip is a fall (``object_moved``, held)."""
+    import estimators.registry as reg
+    from estimators.base import Estimator
+    from estimators.types import Estimate
+    from estimators.types import Status as EstStatus
+    from motion.rotation import axis_angle
+
+    class OddReader(Estimator):
+        name = "odd_reader"
+        refuse, regripped = True, False
+
+        def _estimate(self, obs):
+            R = axis_angle(np.array([1.0, 0.0, 0.0]), 1.0)
+            if self.refuse:
+                return Estimate(EstStatus.LOW_CONFIDENCE, R, 0.1, "cannot read it", self.name)
+            if fell and np.asarray(obs.tactile)[0, 0, 0] > 0.8:  # the re-gripped pads' mark (Probed.tactile)
+                R = axis_angle(np.array([1.0, 0.0, 0.0]), 1.0 + np.pi / 2)
+            return Estimate(EstStatus.OK, R, 0.9, "", self.name)
+
+    est = OddReader()
+    monkeypatch.setitem(reg._registered, "odd_reader", lambda **kw: est)
+
+    class Probed(_Weighted):
+        def execute(self, trajectory):  # the first motion (the probe's descent): it answers from now on
+            est.refuse = False
+            super().execute(trajectory)
+
+        released = False
+
+        def open_gripper(self):
+            self.released = True
+            super().open_gripper()
+
+        def close_gripper(self):
+            est.regripped = est.regripped or self.released  # closing again after the release
+            super().close_gripper()
+
+        def tactile(self):
+            img = super().tactile()
+            if est.regripped:
+                img[0, 0, 0] = 0.9  # a mark the estimator sees in the re-gripped frames alone
+            return img
+
+    robot = Probed(0.02, 0.08, theta=0.5, contact_height=CONTACT, tilt=0.3)
+    root = build(robot, estimator="odd_reader", probe_on_low_confidence=True)
+    status = tick_until_done(root, robot)
+    r = result()
+    assert r.strategy == "probe"
+    if fell:
+        assert status is Status.FAILURE and error().code.value == "object_moved", error()
+        assert "where it was held" in error().message and r.stay_tilt > 1.5 and robot.closed >= 1
+    else:
+        assert status is Status.SUCCESS, error()
+        assert r.stay_tilt < 1e-6 and robot.opened_at is not None
+
+
 def test_probing_without_a_wrist_sensor_is_refused_before_any_motion():
     """The probe finds the face by pivoting on the wrist's reaction; a robot without F/T (run with
     ``tactile_only_contact``) keeps the refused estimate's ``low_confidence``, saying why."""

@@ -1,10 +1,11 @@
 """The release's re-touch (``ReleaseAndRetract``, step 5): after the stay time the fingers close
 on the object again; where they stop and what the run's estimator says of the re-gripped object
-decide whether it stood still (``_stay_estimator`` says which estimator asks). For a box turned
-base down after a side landing (``TurnBaseDown``) the run's estimator could not read the object
-(its first estimate was refused): its answer for the re-gripped object is compared with its answer
-for the same object held on the table just before the release (``_hold_reference``), not with the
-vertical (a standing Cheez-It came back 1.15 rad "from vertical", measured). Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
+decide whether it stood still (``_stay_estimator`` says which estimator asks). Where the run's
+estimator could not read the object (its first estimate was refused: a probe, or a box turned
+base down after a probe's side landing, ``TurnBaseDown``) its answer for the re-gripped object is
+compared with its answer for the same object held on the table just before the release
+(``_hold_reference``), not with the vertical: standing Cheez-Its came back 0.76-1.28 rad "from
+vertical" and 0.0004-0.046 rad from where they were held (measured). Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
 whose state (``contact``, ``_closed_at``, ``_stage``) and ``run_estimator`` it uses."""
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from place_skill.errors import FailureCode
 RETOUCH_TIMEOUT = 1.5  # s the re-closing fingers have to find the object again (they close from open in ~0.9 s)
 RETOUCH_SETTLE = 0.2  # s the fingers must have stood still (or the pads touched) before the verdict
 RETOUCH_TOLERANCE = 0.003  # m the re-closed fingers may stop narrower than they held the object
+UNREAD = ("probe", REORIENTED)  # strategies whose object the run's estimator could not read (relative re-touch)
 STAY_FRAMES = 10  # frames of the re-gripped object the re-estimate takes its median over
 TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that counts as touching (no opening reported)
 
@@ -30,7 +32,7 @@ class Retouch:
         """Before the release, the object held with the table carrying it: collect STAY_FRAMES
         frames for the re-touch's relative judgement, where it applies (a reoriented run with a
         re-touch and a stay estimator). True once collected or not needed."""
-        if self.result().strategy != REORIENTED or not self.config.retouch or (est := self._stay_estimator()) is None:
+        if self.result().strategy not in UNREAD or not self.config.retouch or (est := self._stay_estimator()) is None:
             return True
         self._held_frames.append(self._observation(est, tactile))
         return len(self._held_frames) >= STAY_FRAMES
