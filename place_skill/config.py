@@ -74,7 +74,7 @@ class PlaceConfig:
     estimate_timeout: float = 3.0
     align_timeout: float = 20.0
     lower_timeout: float = 15.0
-    verify_timeout: float = 60.0  # s: a probe may pivot 50 deg each way, ~45 s at the pivot's regulated pace
+    verify_timeout: float = 60.0  # s: a probe may pivot 34 deg, back and 50 deg the other way: ~40 s at the pivot's regulated pace
     release_timeout: float = 15.0
 
     def __post_init__(self):

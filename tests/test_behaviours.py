@@ -1494,6 +1494,33 @@ def test_a_contact_only_the_wrist_feels_is_refused_without_the_loose_grip_test()
     assert robot.opened_at is None and not robot.loosened_with
 
 
+class _ProbedSilentPads(_LooseGrip):
+    """A probed object (one filled patch: the estimate is refused) that stands on its base (the
+    weighing of :class:`_Weighted`) and whose pads do not change at the table contact."""
+
+    def __init__(self, **kw):
+        super().__init__(False, **kw)
+        self.c_G = _centre_in_G(self, 0.02, 0.08)
+
+    def tactile(self):
+        img = np.full((2, 16, 16), 0.3)
+        return np.clip(img + 0.002 * self.rng.standard_normal(img.shape), 0, 1).astype(np.float32)
+
+    def wrench(self):
+        return _with_weight_torque(self, super().wrench())
+
+
+def test_a_probes_contact_only_the_wrist_feels_is_a_contact_released_after_the_loose_grip_test():
+    """A probe has no estimate whose side landing the pads' silence would guard against (its landed
+    face is weighed), so the wrist's press alone is its contact without ``wrist_only_contact``
+    (a probed shampoo's pads moved +1.8 / +0.4 sigma, measured): placed after the loose-grip test."""
+    robot = _ProbedSilentPads(theta=0.5, contact_height=CONTACT, tilt=0.3)
+    status = tick_until_done(build(robot, probe_on_low_confidence=True, retouch=False), robot)
+    assert status is Status.SUCCESS, error()
+    contact = py_trees.blackboard.Blackboard.get("/place_by_touch/contact")
+    assert result().strategy == "probe" and contact.pads_agree is False and robot.loosened_with
+
+
 def test_example_tree_never_retries_once_the_object_touched_the_table():
     from place_skill.task_behaviours import CanRetry
 

@@ -36,7 +36,7 @@ from estimators.types import Observation
 from estimators.window import window_estimate
 from motion.descent import descent_plan
 from place_skill.behaviours.base import PhaseBehaviour
-from place_skill.behaviours.reorient import STRATEGY as REORIENTED
+from place_skill.behaviours.reorient import UNREAD
 from place_skill.behaviours.slip_watch import SLIP_WINDOW, SlipWatch
 from place_skill.contact import ContactConfig, ContactDetector
 from place_skill.contact_point import contact_point, reaction
@@ -217,11 +217,12 @@ class Descent:
 
     def _wrist_only(self) -> bool:
         """May a press the pads do not confirm be a contact (released only after the loose-grip
-        test)? With ``wrist_only_contact``, and always for a box turned base down after a side
-        landing (``TurnBaseDown``): what made the wrist's press alone unsafe were side landings
-        of wrong estimates, and this estimate comes from a weighed side (a Cheez-It turned base
-        down touched with the pads at +2.7 / +3.1 sigma, measured)."""
-        return bool(self.phase.config.wrist_only_contact) or self.phase.result().strategy == REORIENTED
+        test)? With ``wrist_only_contact``, and always for a run without a trusted estimate of
+        its own: a probe, whose landed face is then weighed (base or side), and a box turned base
+        down after a side landing (``TurnBaseDown``). What made the wrist's press alone unsafe were
+        side landings of wrong estimates, which these do not have (a Cheez-It turned base down
+        touched with the pads at +2.7 / +3.1 sigma, a probed shampoo at +1.8 / +0.4, measured)."""
+        return bool(self.phase.config.wrist_only_contact) or self.phase.result().strategy in UNREAD
 
     def _go_on(self, q: np.ndarray) -> Outcome | None:
         """Resume the descent for the rest of its travel from ``q`` (none left: no table contact)."""

@@ -23,6 +23,7 @@ from place_skill.errors import FailureCode
 from place_skill.ports import PORTS, PlaceResult
 
 STRATEGY = "reoriented"  # the result's strategy once the weighed landing's estimate is placed
+UNREAD = ("probe", STRATEGY)  # strategies whose object the run's estimator could not read (its estimate was refused)
 
 
 class TurnBaseDown(py_trees.decorators.Decorator):

@@ -16,13 +16,12 @@ from py_trees.common import Status
 from estimators.types import Observation
 from estimators.window import window_estimate
 from motion.rotation import Z
-from place_skill.behaviours.reorient import STRATEGY as REORIENTED
+from place_skill.behaviours.reorient import UNREAD
 from place_skill.errors import FailureCode
 
 RETOUCH_TIMEOUT = 1.5  # s the re-closing fingers have to find the object again (they close from open in ~0.9 s)
 RETOUCH_SETTLE = 0.2  # s the fingers must have stood still (or the pads touched) before the verdict
 RETOUCH_TOLERANCE = 0.003  # m the re-closed fingers may stop narrower than they held the object
-UNREAD = ("probe", REORIENTED)  # strategies whose object the run's estimator could not read (relative re-touch)
 STAY_FRAMES = 10  # frames of the re-gripped object the re-estimate takes its median over
 TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that counts as touching (no opening reported)
 

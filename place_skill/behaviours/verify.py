@@ -78,7 +78,7 @@ WEIGH_SETTLE = 0.1  # s after the lift before the wrench is read
 WEIGH_FRAMES = 10  # frames of free-air wrench averaged
 WEIGH_SINGULAR = 0.03  # of the weight: the weighing's smallest singular value below this (the hand turned
 # less than ~2.4 deg since the free-air reading before the contact) leaves the centre's height unknown
-PROBE_PIVOT = np.radians(50.0)  # rad a probe's pivot may turn each way at least (_max_pivot)
+PROBE_PIVOT = np.radians(50.0)  # rad a probe's pivot may turn the other way at least (_max_pivot)
 MIN_FACE = 0.02  # m: a landed face shorter than this (the centre of mass above the corner) is no base
 TURN_CLEARANCE = 0.03  # m the turning box keeps above the table (TurnBaseDown: lifted before the turn)
 MAX_TURN_LIFT = 0.25  # m a side landing is lifted at most to be turned base down
@@ -341,7 +341,7 @@ class VerifyAndCorrect(PhaseBehaviour):
         self._new_baseline()
         r.corrections += 1
         self._last_load = -dload  # a face flat already slaps back on the first chunk (6 -> 25 N, measured)
-        return self._pivot(q, +1, self._max_pivot())
+        return self._pivot(q, +1, self.config.max_pivot)
 
     def _pivot(self, q: np.ndarray, sense: int, budget: float, rise: float = 0.0) -> Status:
         """Start one chunk of the pivot (PIVOT_CHUNK rad, raised by ``rise`` m); ``budget`` rad are
@@ -392,10 +392,13 @@ class VerifyAndCorrect(PhaseBehaviour):
         return float(np.clip((-dload - MEASURE_FORCE) * PIVOT_COMPLIANCE, -MAX_RISE, MAX_RISE))
 
     def _max_pivot(self) -> float:
-        """rad a pivot may turn each way: ``max_pivot`` after an estimate (its error is small), at
-        least PROBE_PIVOT for a probe, whose hand-over tilt can be anything: about the pivot's axis
-        one of a box's faces always lies within 45 deg of the table (a Cheez-It touched at 43 deg
-        found no face within 34 deg either way, measured)."""
+        """rad the pivot may turn the other way, after G's side found no face (G's side always
+        turns ``max_pivot``): ``max_pivot`` after an estimate (its error is small), at least
+        PROBE_PIVOT for a probe, whose hand-over tilt can be anything: about the pivot's axis one
+        of a box's faces always lies within 45 deg of the table, so if G's side found none within
+        ``max_pivot`` the other way has one within 90 deg minus that. (A Cheez-It touched at 43 deg
+        found no face within 34 deg either way; letting G's side turn 50 deg too lost two cuboids
+        whose base lay the other way, after a relocation on the long wrong way, measured.)"""
         if self.result().strategy == "probe":
             return max(self.config.max_pivot, PROBE_PIVOT)
         return self.config.max_pivot
