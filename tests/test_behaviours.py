@@ -1018,6 +1018,10 @@ def test_a_side_landing_is_lifted_turned_base_down_and_placed_again():
     assert first_verify < turn < phases.index("verify", turn) < phases.index("release")
     assert max(heights[first_verify:turn]) > heights[first_verify] + 0.03  # lifted clear before turning
     assert robot.opened_at is not None
+    e = py_trees.blackboard.Blackboard.get("/place_by_touch/estimate")
+    assert e.ok and e.extras["source"] == "side_landing"
+    align = next(n for n in root.iterate() if n.name == "AlignObject")
+    assert align.run_estimator() is not None and align.trusted_estimator() is None  # no slip re-estimates for it
 
 
 def test_turn_base_down_restarts_only_a_wrong_face_that_left_a_reorientation():

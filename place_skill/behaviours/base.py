@@ -21,6 +21,7 @@ from py_trees.common import Access, Status
 
 import estimators
 from estimators.base import Estimator
+from place_skill.behaviours.reorient import SOURCE as SIDE_LANDING
 from place_skill.config import DEFAULT_NAMESPACE, PlaceConfig
 from place_skill.errors import Failure, FailureCode, from_exception
 from place_skill.executor import thread_executor
@@ -260,10 +261,15 @@ class PhaseBehaviour(py_trees.behaviour.Behaviour):
         return next((v for v in self._cache.values() if v.name == e.estimator), None)
 
     def trusted_estimator(self) -> Estimator | None:
-        """:meth:`run_estimator` if the blackboard's estimate is trusted, else None (phases that
-        re-estimate call it; they must read ``estimate``)."""
+        """:meth:`run_estimator` if the blackboard's estimate is trusted and its own, else None
+        (phases that re-estimate call it; they must read ``estimate``). A base-down estimate from a
+        side landing (``TurnBaseDown``) is trusted but not the estimator's: the estimator refused
+        this object, so its re-estimates cannot check that placing normal (a turned Cheez-It on the
+        Panda, standing 0.1 deg from upright in the hand, read 1.18 rad "slipped", measured)."""
         e = self.get("estimate")
-        return self.run_estimator() if e is not None and e.ok else None
+        if e is None or not e.ok or e.extras.get("source") == SIDE_LANDING:
+            return None
+        return self.run_estimator()
 
     def load(self, wrench: np.ndarray | None, q: np.ndarray | None, R_WG: np.ndarray | None = None) -> float | None:
         """The wrist's carried load (N, see ``place_skill.robot.carried_load``), None without F/T."""

@@ -23,6 +23,7 @@ from place_skill.errors import FailureCode
 from place_skill.ports import PORTS, PlaceResult
 
 STRATEGY = "reoriented"  # the result's strategy once the weighed landing's estimate is placed
+SOURCE = "side_landing"  # ``Estimate.extras["source"]`` of the base-down estimate verify leaves on ``reorientation``
 UNREAD = ("probe", STRATEGY)  # strategies whose object the run's estimator could not read (its estimate was refused)
 
 
