@@ -108,14 +108,15 @@ def reaction(wrench: np.ndarray, free_wrench: np.ndarray, o_G: np.ndarray):
     return d[:3], d[3:], np.asarray(o_G, dtype=float)
 
 
-def weighed_centre(frames: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, float]:
+def weighed_centre(frames: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, float, float]:
     """The held object's centre of mass c (G) from free-air wrist wrenches: frames (f, tau, o) of
     the force the wrist exerts on the object (its weight, upwards), the torque about o, all in G.
     The object being at rest, tau = (c - o) x f, as for a contact point (:func:`contact_point`):
     one frame leaves c's component along f free, frames at orientations turned by gamma fix it.
-    Returns (c, s): s is the smallest singular value of the stacked system (N): with the weight W,
+    Returns (c, s, r): s is the smallest singular value of the stacked system (N): with the weight W,
     s ~ W sin(gamma / 2) sqrt(2) for two frames, so c's least-determined component carries a torque
-    error tau_err as ~tau_err / s (m)."""
+    error tau_err as ~tau_err / s (m); r is the largest frame's torque left unexplained by c (N m):
+    a wrench that is not a weight at rest (an offset, a push) leaves one."""
     A, b = [], []
     for f, tau, o in frames:
         f = np.asarray(f, dtype=float)
@@ -126,4 +127,5 @@ def weighed_centre(frames: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]]) 
         raise ValueError("no frames to weigh")
     M, t = np.vstack(A), np.concatenate(b)
     c, *_ = np.linalg.lstsq(M, t, rcond=None)
-    return c, float(np.linalg.svd(M, compute_uv=False)[-1])
+    left = max(float(np.linalg.norm(Ai @ c - bi)) for Ai, bi in zip(A, b, strict=True))
+    return c, float(np.linalg.svd(M, compute_uv=False)[-1]), left

@@ -995,6 +995,29 @@ def test_a_probe_weighs_the_landed_object_and_holds_it_when_a_side_landed(along,
     assert robot.opened_at is None and robot.stops >= 1 and not r.success
 
 
+def test_a_weighing_that_is_not_one_object_at_rest_is_held():
+    """A wrist offset of 0.1 N m during the weighing (a fault campaign's wrench spike gave a "143 cm"
+    face): no centre of mass explains both readings, so the landing is not judged, the object
+    held (``placement_unconfirmed``), never turned or released on it."""
+    class Offset(_Weighted):
+        offset = False
+
+        def wrench(self):
+            w = super().wrench()
+            return w if w is None or not self.offset else w + np.array([0.0, 0.0, 0.0, 0.1, 0.1, 0.1])
+
+    robot = Offset(0.09, 0.02, theta=0.5, contact_height=CONTACT, tilt=0.3)
+    root = build(robot, probe_on_low_confidence=True, retouch=False)
+    node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+
+    def spike(tree) -> None:
+        robot.offset = robot.offset or node.status is Status.RUNNING and node._stage == "weighing"
+    assert tick_until_done(root, robot, on_tick=spike) is Status.FAILURE
+    e = error()
+    assert e.code.value == "placement_unconfirmed" and "not one object at rest" in e.message, e
+    assert robot.opened_at is None and result().reorientations == 0
+
+
 def test_a_side_landing_is_lifted_turned_base_down_and_placed_again():
     """The side landing of the test above with ``max_reorientations`` 1 (the default): verify lifts
     the object clear of the table and hands ``TurnBaseDown`` the base normal (normal to the pads'
@@ -1880,7 +1903,8 @@ def test_a_lagged_fit_is_the_fit_over_its_frames_bit_for_bit():
 
 def test_the_weighed_centre_is_found_from_two_orientations_and_flagged_from_one():
     """tau = (c - o) x f at two orientations turned by gamma fixes c; one orientation leaves c's
-    component along the weight free, which the smallest singular value shows (~W sin(gamma/2) sqrt 2)."""
+    component along the weight free, which the smallest singular value shows (~W sin(gamma/2) sqrt 2);
+    a torque offset in one frame is left unexplained."""
     from motion.rotation import axis_angle
     from place_skill.contact_point import weighed_centre
 
@@ -1891,10 +1915,13 @@ def test_the_weighed_centre_is_found_from_two_orientations_and_flagged_from_one(
         for g in (0.0, gamma):
             f = axis_angle(np.array([0.0, 1.0, 0.0]), g).T @ np.array([0.0, 0.0, W])
             frames.append((f, np.cross(c - o, f), o))
-        got, s = weighed_centre(frames)
+        got, s, left = weighed_centre(frames)
         assert np.allclose(got, c, atol=1e-9) and s == pytest.approx(W * np.sin(gamma / 2) * np.sqrt(2), rel=1e-6)
+        assert left < 1e-12
+        frames[1] = (frames[1][0], frames[1][1] + 0.1, o)  # a torque offset of 0.1 N m per axis in one frame
+        assert weighed_centre(frames)[2] > 0.02  # no centre of mass explains it
     f = np.array([0.0, 0.0, W])
-    got, s = weighed_centre([(f, np.cross(c - o, f) + 1e-4 * rng.standard_normal(3), o)])
+    got, s, _ = weighed_centre([(f, np.cross(c - o, f) + 1e-4 * rng.standard_normal(3), o)])
     assert s < 1e-9 and abs(got[0] - c[0]) < 1e-3  # the horizontal part is there, the height is not
     with pytest.raises(ValueError):
         weighed_centre([])

@@ -38,6 +38,9 @@ WEIGH_SETTLE = 0.1  # s after the lift before the wrench is read
 WEIGH_FRAMES = 10  # frames of free-air wrench averaged
 WEIGH_SINGULAR = 0.03  # of the weight: the weighing's smallest singular value below this (the hand turned
 # less than ~2.4 deg since the free-air reading before the contact) leaves the centre's height unknown
+WEIGH_AGREE = 0.05  # of the weight the two weighings' forces may differ (measured at the probe landings: <= 1 %)
+WEIGH_RESIDUAL = 0.005  # N m of torque the weighed centre may leave unexplained (measured: 0.3-1.4 mN m; a wrench
+# offset of 0.1 N m leaves ~50 mN m: a fault campaign's wrench spike during a weighing gave a "143 cm" face)
 MIN_FACE = 0.02  # m: a landed face shorter than this (the centre of mass above the corner) is no base
 TURN_CLEARANCE = 0.03  # m the turning box keeps above the table (TurnBaseDown: lifted before the turn)
 MAX_TURN_LIFT = 0.25  # m a side landing is lifted at most to be turned base down
@@ -105,8 +108,13 @@ class LandedFace:
         side is turned base down where it can be (:meth:`_turn_base_down`)."""
         lifted, o_G = self._weighed
         free = np.asarray(self.contact.free_wrench, dtype=float)
-        c_G, s = weighed_centre([(free[:3], free[3:], o_G), (lifted[:3], lifted[3:], o_G)])
+        c_G, s, left = weighed_centre([(free[:3], free[3:], o_G), (lifted[:3], lifted[3:], o_G)])
         weight = float(np.linalg.norm(lifted[:3]))
+        before = float(np.linalg.norm(free[:3]))
+        if abs(weight - before) > WEIGH_AGREE * before or left > WEIGH_RESIDUAL:
+            return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"the two weighings are not one object at rest ({weight:.2f} "
+                                                                f"against {before:.2f} N, {1000 * left:.1f} mN m of torque "
+                                                                "unexplained): cannot tell the landed face from a side; held")
         if s < WEIGH_SINGULAR * weight:
             return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, "the hand turned too little between the two weighings "
                                                                 "to locate the centre of mass: cannot tell the landed face "
