@@ -44,6 +44,7 @@ WEIGH_RESIDUAL = 0.005  # N m of torque the weighed centre may leave unexplained
 MIN_FACE = 0.02  # m: a landed face shorter than this (the centre of mass above the corner) is no base
 TURN_CLEARANCE = 0.03  # m the turning box keeps above the table (TurnBaseDown: lifted before the turn)
 MAX_TURN_LIFT = 0.25  # m a side landing is lifted at most to be turned base down
+TURN_LOAD = 3 * LIFT_OFF  # N the lifted side landing's load may differ from its free-air weight (still held as before)
 
 
 class LandedFace:
@@ -152,6 +153,8 @@ class LandedFace:
                                e.estimator if e is not None else "", {"source": SIDE_LANDING}), side)
 
         def failed(exc: Exception, q: np.ndarray, wrench: np.ndarray) -> Status:
+            if not isinstance(exc, MotionError):
+                raise exc  # a bug: the phase's exception boundary reports it (internal_error)
             return self.fail(FailureCode.WRONG_FACE, f"{side}; cannot lift it {100 * lift:.0f} cm to turn it "
                                                      f"({type(exc).__name__}: {exc}): held")
         self._turn_height = float(T[2, 3]) + lift - 1e-3  # m (W z) G must reach
@@ -174,7 +177,7 @@ class LandedFace:
         if (z := float(self._tcp(q)[2, 3])) < self._turn_height:
             return self.fail(FailureCode.WRONG_FACE, f"{side}; the arm lifted it only to {100 * (z - self._table_z):.0f} cm "
                                                      f"above the table, {100 * (self._turn_height - z):.0f} cm short of turning it: held")
-        if abs(dload) > LIFT_OFF * 3:
+        if abs(dload) > TURN_LOAD:
             return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"{side}; lifted to turn it, the wrist's load is {dload:+.2f} N "
                                                                 "off the object's weight: not held as before; held")
         self.blackboard.set("reorientation", turned)
