@@ -65,6 +65,11 @@ class Contact:
     pads_agree: bool = True  # False: the wrist's press alone (the release must run its loose-grip test)
 
 
+PROBE = "probe"  # PlaceResult.strategy: the estimate was refused; the placing face is found by touch
+REORIENTED = "reoriented"  # ... a probe landed a side; placed again with its base turned down (TurnBaseDown)
+UNREAD = (PROBE, REORIENTED)  # the strategies whose object the run's estimator could not read
+
+
 @dataclass
 class PlaceResult:
     """The outcome of one run. ``success`` is True only when every check of the release passed."""
@@ -82,7 +87,8 @@ class PlaceResult:
     corrections: int = 0
     residual_tilt: float | None = None  # rad the last contact still indicates (0 when it was flat)
     touched_table: bool = False
-    stay_tilt: float | None = None  # rad from vertical of the placing axis re-estimated after the release (0..pi/2)
+    stay_tilt: float | None = None  # rad of the placing axis re-estimated after the release (0..pi/2) from vertical,
+    # or (UNREAD strategies) from the same estimator's axis for the object held before the release
     face_lengths: list[float] | None = None  # m: a probe's landed face along the table, the object across it (weighed)
     reorientations: int = 0  # times a side landing was turned base down and placed again (TurnBaseDown)
     retouch_offset: float | None = None  # m the re-closed fingers stopped narrower than they held the object

@@ -26,7 +26,7 @@ from motion.alignment import AlignmentOptions, plan_alignment
 from motion.rotation import Z
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.errors import FailureCode, from_exception
-from place_skill.ports import Correction
+from place_skill.ports import PROBE, Correction
 from place_skill.robot import gripper_pose
 
 
@@ -50,7 +50,7 @@ class AlignObject(PhaseBehaviour):
         self._after: list[Observation] = []
         self._tactile_guard, self._wrench_guard = self.guards()
         self._force_ref: float | None = None
-        if self.result().strategy == "probe":
+        if self.result().strategy == PROBE:
             self._skip = True
             return
         e = self.get("estimate")

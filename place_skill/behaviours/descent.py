@@ -36,12 +36,11 @@ from estimators.types import Observation
 from estimators.window import window_estimate
 from motion.descent import descent_plan
 from place_skill.behaviours.base import PhaseBehaviour
-from place_skill.behaviours.reorient import UNREAD
 from place_skill.behaviours.slip_watch import SLIP_WINDOW, SlipWatch
 from place_skill.contact import ContactConfig, ContactDetector
 from place_skill.contact_point import contact_point, reaction
 from place_skill.errors import FailureCode
-from place_skill.ports import Contact
+from place_skill.ports import UNREAD, Contact
 from place_skill.robot import MotionState
 
 PRESS_SPEED = 0.005  # m/s of the confirming press

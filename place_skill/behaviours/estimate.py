@@ -18,7 +18,7 @@ from estimators.window import window_estimate
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.config import BLACKBOARD_PARAMETERS, CARTESIAN_SPEED_LIMIT, validate_parameter
 from place_skill.errors import FailureCode, from_estimate
-from place_skill.ports import PlaceResult
+from place_skill.ports import PROBE, PlaceResult
 from place_skill.robot import gripper_pose
 
 MIN_WINDOW_FRAMES = 3
@@ -112,7 +112,7 @@ class EstimatePlacingNormal(PhaseBehaviour):
             if not self.robot.has_wrench:  # the probe finds the face by pivoting on the wrist's reaction
                 return self.fail(from_estimate(e.status), f"{e.reason}; probing needs a wrist F/T sensor to find "
                                                           "the face by touch, and this robot has none")
-            r.strategy = "probe"
+            r.strategy = PROBE
             self.feedback_message = f"estimate not trusted ({e.reason}): the placing face will be found by touch"
             return Status.SUCCESS
         return self.fail(from_estimate(e.status), e.reason)

@@ -25,6 +25,7 @@ from place_skill.behaviours.reorient import SOURCE as SIDE_LANDING
 from place_skill.box_faces import base_normal, turning_radius
 from place_skill.contact_point import weighed_centre
 from place_skill.errors import FailureCode
+from place_skill.ports import PROBE
 from place_skill.robot import MotionState
 
 LIFT_OFF = 0.3  # N: a load this close to the free-air one means the object has left the table
@@ -66,7 +67,7 @@ class LandedFace:
         and the object 2 (c's height above the table) across it, with c the centre of mass: the probe
         lifts the object WEIGH_LIFT, weighs it (c from the wrench at this orientation and at the
         free-air one before the contact), lowers it back, and goes on only if the face is the base."""
-        if self.result().strategy != "probe":
+        if self.result().strategy != PROBE:
             return self._done(0.0)
         self._T_land, self._weighs = self._tcp(q).copy(), []
         return self._plan(retreat_plan, q, WEIGH_LIFT, WEIGH_SPEED,
@@ -186,8 +187,11 @@ class LandedFace:
 
 def _turn_lift(kinematics, q: np.ndarray, lift: float, speed: float):
     """G straight up by ``lift`` m with the arm (the lift joint of a robot with one is often near its
-    top after a short descent: a lift-joint move is clipped there), else with the lift joint."""
+    top after a short descent: a lift-joint move is clipped there), else with the lift joint (on a
+    robot without one that would be the same Cartesian line again: its error is raised)."""
     try:
         return cartesian_line(kinematics, q, Z, lift, speed)
     except MotionError:
+        if kinematics.lift_index is None:
+            raise
         return retreat_plan(kinematics, q, lift, speed)

@@ -92,7 +92,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
         self._open_done_at = None
         self._alarms = self._pushes = 0
         self._force = None
-        self._held_frames = []  # the held object before the release, for a reoriented run's re-touch (Retouch)
+        self._held_frames = []  # the held object before the release, for a probing run's re-touch (Retouch)
         if (why := validate_parameter("retreat_distance", self.param("retreat_distance"))) is not None:
             self._error = (FailureCode.BAD_PARAMETER, why)
             return

@@ -20,11 +20,9 @@ from py_trees.common import Access, Status
 
 from place_skill.config import DEFAULT_NAMESPACE
 from place_skill.errors import FailureCode
-from place_skill.ports import PORTS, PlaceResult
+from place_skill.ports import PORTS, REORIENTED, PlaceResult
 
-STRATEGY = "reoriented"  # the result's strategy once the weighed landing's estimate is placed
 SOURCE = "side_landing"  # ``Estimate.extras["source"]`` of the base-down estimate verify leaves on ``reorientation``
-UNREAD = ("probe", STRATEGY)  # strategies whose object the run's estimator could not read (its estimate was refused)
 
 
 class TurnBaseDown(py_trees.decorators.Decorator):
@@ -64,7 +62,7 @@ class TurnBaseDown(py_trees.decorators.Decorator):
         self.turns += 1
         self.blackboard.set("estimate", turned)
         self.blackboard.set("error", None)
-        r.strategy, r.z_p_G, r.reorientations = STRATEGY, turned.z_p_G.tolist(), self.turns
+        r.strategy, r.z_p_G, r.reorientations = REORIENTED, turned.z_p_G.tolist(), self.turns
         r.failure_code = r.failure_message = r.failed_phase = None
         r.corrections, r.residual_tilt = 0, None
         self.feedback_message = f"{error.message}: placing again with the base down ({self.turns}/{self.max_reorientations})"

@@ -5,7 +5,7 @@ estimator could not read the object (its first estimate was refused: a probe, or
 base down after a probe's side landing, ``TurnBaseDown``) its answer for the re-gripped object is
 compared with its answer for the same object held on the table just before the release
 (``_hold_reference``), not with the vertical: standing Cheez-Its came back 0.76-1.28 rad "from
-vertical" and 0.0004-0.046 rad from where they were held (measured). Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
+vertical" and 0.0004-0.12 rad from where they were held (measured). Mixed into :class:`~place_skill.behaviours.release.ReleaseAndRetract`,
 whose state (``contact``, ``_closed_at``, ``_stage``) and ``run_estimator`` it uses."""
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from py_trees.common import Status
 from estimators.types import Observation
 from estimators.window import window_estimate
 from motion.rotation import Z
-from place_skill.behaviours.reorient import UNREAD
 from place_skill.errors import FailureCode
+from place_skill.ports import UNREAD
 
 RETOUCH_TIMEOUT = 1.5  # s the re-closing fingers have to find the object again (they close from open in ~0.9 s)
 RETOUCH_SETTLE = 0.2  # s the fingers must have stood still (or the pads touched) before the verdict
@@ -29,7 +29,7 @@ TOUCH_CHANGE = 0.01  # mean normalised load above the free-air reference that co
 class Retouch:
     def _hold_reference(self, tactile) -> bool:
         """Before the release, the object held with the table carrying it: collect STAY_FRAMES
-        frames for the re-touch's relative judgement, where it applies (a reoriented run with a
+        frames for the re-touch's relative judgement, where it applies (an UNREAD strategy, a
         re-touch and a stay estimator). True once collected or not needed."""
         if self.result().strategy not in UNREAD or not self.config.retouch or (est := self._stay_estimator()) is None:
             return True

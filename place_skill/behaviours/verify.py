@@ -38,6 +38,7 @@ from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.behaviours.landed_face import LAND_FORCE, LIFT_OFF, LandedFace
 from place_skill.contact_point import MIN_FORCE, ContactFit, LaggedFit, reaction
 from place_skill.errors import FailureCode, from_exception
+from place_skill.ports import PROBE
 from place_skill.robot import MotionState
 
 MEASURE_FORCE = 4.0  # N of table force at which the contact point is measured and the pivot runs
@@ -93,7 +94,7 @@ class VerifyAndCorrect(LandedFace, PhaseBehaviour):
         self._frame: tuple[np.ndarray | None, np.ndarray | None] = (None, None)  # the tick's (q, wrench)
         self._tick_poses: list[np.ndarray | None] = [None, None]  # T_WG, T_W,wrist at the tick's q (_pose)
         self.contact = self.get("contact")
-        self._skip = not bool(self.param("verify_contact")) and self.result().strategy != "probe"
+        self._skip = not bool(self.param("verify_contact")) and self.result().strategy != PROBE
         if not self._skip and self.contact is None:
             self._error = (FailureCode.INVALID_INPUT, "no table contact on the blackboard to verify")
 
@@ -378,7 +379,7 @@ class VerifyAndCorrect(LandedFace, PhaseBehaviour):
         ``max_pivot`` the other way has one within 90 deg minus that. (A Cheez-It touched at 43 deg
         found no face within 34 deg either way; letting G's side turn 50 deg too lost two cuboids
         whose base lay the other way, after a relocation on the long wrong way, measured.)"""
-        if self.result().strategy == "probe":
+        if self.result().strategy == PROBE:
             return max(self.config.max_pivot, PROBE_PIVOT)
         return self.config.max_pivot
 
@@ -401,7 +402,7 @@ class VerifyAndCorrect(LandedFace, PhaseBehaviour):
         A probe has no such fallback: its contact's orientation is the hand-over's, whatever the
         tilt (a shampoo touched at 49 deg and released unverified tipped over, measured), so a
         probe fails ``tilt_uncorrected`` where it is, the object held."""
-        if self.result().strategy == "probe":
+        if self.result().strategy == PROBE:
             return self.fail(FailureCode.TILT_UNCORRECTED, f"no face landed ({why}; G's side cut short by "
                                                            f"{self._first_cut}); a probe has no trusted "
                                                            "orientation to fall back on: held")
