@@ -1925,3 +1925,66 @@ def test_the_weighed_centre_is_found_from_two_orientations_and_flagged_from_one(
     assert s < 1e-9 and abs(got[0] - c[0]) < 1e-3  # the horizontal part is there, the height is not
     with pytest.raises(ValueError):
         weighed_centre([])
+
+
+class _PropsTheObject(FakeRobot):
+    """After the last opening (the re-touch's), a finger props the standing object: the wrist reads
+    ``push`` N of load along ``along_G`` until G has moved ``clears_after`` m horizontally from where
+    it opened (None: the object follows the finger, it never clears)."""
+
+    def __init__(self, push: float, clears_after: float | None, along_G=(0.0, 1.0, 0.0), **kw):
+        super().__init__(**kw)
+        self.push, self.clears_after, self.along_G = push, clears_after, np.asarray(along_G, dtype=float)
+        self.opens, self.p_open = 0, None
+
+    def open_gripper(self):
+        super().open_gripper()
+        self.opens += 1
+        self.p_open = self.kinematics.tcp_pose(self.q)[:3, 3].copy()
+
+    def sideways(self) -> float:
+        d = self.kinematics.tcp_pose(self.q)[:3, 3] - self.p_open
+        return float(np.hypot(d[0], d[1]))
+
+    def wrench(self):
+        w = super().wrench()
+        propped = self.opens >= 2 and self.gripper_is_open() and (self.clears_after is None or self.sideways() < self.clears_after)
+        if w is not None and propped:
+            w = w + np.concatenate([self.push * self.along_G, np.zeros(3)])
+        return w
+
+
+@pytest.mark.parametrize("push, clears_after, along_G, outcome", [
+    (0.32, 0.004, (0.0, 1.0, 0.0), "placed"),
+    (0.32, None, (0.0, 1.0, 0.0), "follows"),
+    (0.32, 0.004, None, "on top"),
+    (0.60, 0.004, (0.0, 1.0, 0.0), "tipping"),
+])
+def test_a_finger_propping_the_standing_object_is_stepped_off_before_the_retreat(push, clears_after, along_G, outcome):
+    """Probed Cheez-Its 11, 14, 16 and 19 (docs/safety.md) stood but leaned on an open finger with
+    0.35-0.51 N, and the retreat's clear-check failed them (``gripper_not_clear``). Now G steps
+    sideways, away from the push, until it fades (at most SIDESTEP_MAX) and then retreats; an
+    object that follows the finger (falling) or a push that is not sideways stops the arm with
+    ``gripper_not_clear``, never a SUCCESS; a push above the staying limit (a third of W; the fake
+    object weighs 1 N, so 0.32 N props it and 0.6 N tips it) ``object_dropped``."""
+    from place_skill.behaviours.step_clear import SIDESTEP_MAX
+
+    robot = _PropsTheObject(push, clears_after, theta=0.5, contact_height=CONTACT, force_noise=0.002)
+    if along_G is None:  # the push is along the table normal: a finger resting on the object's top
+        robot.along_G = robot.kinematics.tcp_pose(robot.q)[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+    root = build(robot)
+    status = tick_until_done(root, robot)
+    if outcome == "placed":
+        assert status is Status.SUCCESS, error()
+        assert clears_after - 1e-4 <= robot.sideways() <= SIDESTEP_MAX + 0.002
+        assert float(robot.kinematics.tcp_pose(robot.q)[2, 3]) - robot.p_open[2] > 0.09  # then the whole retreat
+        return
+    assert status is Status.FAILURE
+    e = error()
+    if outcome == "tipping":
+        assert e.code.value == "object_dropped" and "tipping" in e.message, e
+    else:
+        assert e.code.value == "gripper_not_clear" and e.phase == "release", e
+        assert ("after stepping" if outcome == "follows" else "not sideways") in e.message, e
+    assert not result().success and robot.state is not MotionState.RUNNING and robot.traj is None
+    assert robot.sideways() <= (SIDESTEP_MAX + 0.002 if outcome == "follows" else 1e-3)  # stepped no further

@@ -36,7 +36,11 @@ while the gripper presses it down by P.
    more than ``stay_tilt`` from vertical -> ``object_moved`` (both: the object is held again).
    Then the gripper opens again and G retreats by ``retreat_distance``; success only after the
    retreat is done.
-7. **Clear?** While G retreats, nothing may push on the open gripper: a wrist force beyond
+7. **Step clear** (``behaviours/step_clear.py``): where an open finger still props the standing
+   object (it rocked back towards its base against the finger), wait for the push to fade, else
+   step G sideways off it, at most ``SIDESTEP_MAX``; an object that follows the finger fails
+   ``gripper_not_clear``, one that pushes harder ``object_dropped``.
+8. **Clear?** While G retreats, nothing may push on the open gripper: a wrist force beyond
    ``LEAN_FORCE`` for ``ALARM_FRAMES`` frames means a finger still touches the object (a tall
    object: the fingers are still beside it after the retreat) and drags it; the arm stops there
    and the phase fails with ``gripper_not_clear``. Known gap (docs/safety.md): a box that tips over *in the plane of the pads*
@@ -52,6 +56,7 @@ from motion.descent import descent_plan, retreat_plan
 from motion.errors import MotionError
 from place_skill.behaviours.base import PhaseBehaviour
 from place_skill.behaviours.retouch import Retouch
+from place_skill.behaviours.step_clear import StepClear
 from place_skill.config import validate_parameter
 from place_skill.errors import FailureCode, from_exception
 from place_skill.robot import MotionState
@@ -71,7 +76,7 @@ HALT_MOTION = 1e-5  # m: "not moving" over HALT_WINDOW (the unloading rises 6e-5
 HALT_MAX = 0.5  # s: judge the support after this long even if G still creeps
 
 
-class ReleaseAndRetract(Retouch, PhaseBehaviour):
+class ReleaseAndRetract(Retouch, StepClear, PhaseBehaviour):
     phase = "release"
 
     def __init__(self, name: str = "ReleaseAndRetract", unload_travel: float = 0.006, unload_speed: float = 0.002, **kw):
@@ -125,7 +130,7 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
 
     def _step(self) -> Status:
         """The release's stage machine (unloading, reseating, halting, checking, loosening, opening, staying, retouch,
-        reopening, leaving, retracting), one stage after the other. (Long: the stages read top-down.)"""
+        reopening, clearing, sidestepping, leaving, retracting), one stage after the other. (Long: the stages read top-down.)"""
         got = self._read()
         if isinstance(got, Status):
             return got
@@ -184,13 +189,17 @@ class ReleaseAndRetract(Retouch, PhaseBehaviour):
             if self.config.retouch:
                 self._begin_retouch()
             else:
-                self._stage = "leaving"
+                self._begin_clearing()
         if self._stage == "retouch":
             return self._retouch(tactile)
         if self._stage == "reopening":
             if not self.robot.gripper_is_open():
                 self.feedback_message = "opening the gripper again"
                 return Status.RUNNING
+            self._begin_clearing()
+        if self._stage in ("clearing", "sidestepping"):
+            if (status := self._clear(q, max(LEAN_FORCE, (self.weight or 0.0) / 3), LEAN_FORCE, ALARM_FRAMES)) is not None:
+                return status
             self._stage = "leaving"
         if self._stage == "leaving":
             dist = float(self.param("retreat_distance"))

@@ -1,4 +1,4 @@
-"""The release's re-touch (``ReleaseAndRetract``, step 5): after the stay time the fingers close
+"""The release's re-touch (``ReleaseAndRetract``, step 6): after the stay time the fingers close
 on the object again; where they stop and what the run's estimator says of the re-gripped object
 decide whether it stood still (``_stay_estimator`` says which estimator asks). Where the run's
 estimator could not read the object (its first estimate was refused: a probe, or a box turned
