@@ -27,7 +27,7 @@ OUTPUTS = ("estimate", "observation", "correction", "contact", "reorientation", 
 PORTS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "estimate": (PARAMETERS, ("estimate", "observation", "correction", "contact", "reorientation", "result", "error")),
     "align": (("estimate", "max_travel"), ("correction", "result", "error")),
-    "lower": (("contact_threshold", "descent_speed", "max_travel", "estimate"), ("contact", "result", "error")),
+    "lower": (("contact_threshold", "descent_speed", "max_travel", "probe_on_low_confidence", "estimate"), ("contact", "result", "error")),
     "verify": (("verify_contact", "contact_threshold", "descent_speed", "max_travel", "estimate", "contact"),
                ("contact", "correction", "reorientation", "result", "error")),
     "release": (("retreat_distance", "contact_threshold", "contact", "estimate"), ("result", "error")),

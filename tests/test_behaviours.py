@@ -1513,10 +1513,11 @@ def test_a_contact_only_the_wrist_feels_is_never_opened_on_when_the_loose_grip_c
 
 
 def test_a_contact_only_the_wrist_feels_is_refused_without_the_loose_grip_test():
-    """Off (``wrist_only_contact``, the default), or on a robot that cannot loosen its grip (the
-    fingers-first case of the pattern test above), the same press is refused before opening."""
+    """Off (``wrist_only_contact``, the default, and no probing to fall back on), or on a robot that
+    cannot loosen its grip (the fingers-first case of the pattern test above), the same press is
+    refused before opening."""
     robot = _SilentPads(False, theta=0.5, contact_height=CONTACT)
-    assert tick_until_done(build(robot), robot) is Status.FAILURE
+    assert tick_until_done(build(robot, probe_on_low_confidence=False), robot) is Status.FAILURE
     assert error().code.value == "sensor_invalid" and error().phase == "lower" and "did not agree" in error().message
     assert robot.opened_at is None and not robot.loosened_with
 
@@ -1546,6 +1547,33 @@ def test_a_probes_contact_only_the_wrist_feels_is_a_contact_released_after_the_l
     assert status is Status.SUCCESS, error()
     contact = py_trees.blackboard.Blackboard.get("/place_by_touch/contact")
     assert result().strategy == "probe" and contact.pads_agree is False and robot.loosened_with
+
+
+class _EstimatedSilentPads(_ProbedSilentPads):
+    """As :class:`_ProbedSilentPads`, but its pads show a line: the estimate is accepted."""
+
+    def tactile(self):
+        return _SilentPads.tactile(self)
+
+
+@pytest.mark.parametrize("tilt", [0.3, 0.0])
+def test_an_estimate_whose_press_the_pads_do_not_confirm_goes_on_as_a_probe(tilt):
+    """Shampoo 0, 1, 7, 13, 15 on TIAGo (docs/safety.md): accepted estimates whose 8 N press the
+    pads did not confirm were refused (``sensor_invalid``). With probing allowed the estimate is no
+    longer trusted and the run goes on as a probe from that contact: the landed face is weighed
+    (base: placed after the loose-grip test); a face that lands flat at once cannot be weighed (the
+    hand did not turn) and is held, never opened: the Panda's side landings of wrong estimates
+    (docs/design.md "A press the pads feel weakly") were exactly such flat landings."""
+    robot = _EstimatedSilentPads(theta=0.5, contact_height=CONTACT, tilt=tilt)
+    status = tick_until_done(build(robot, retouch=False), robot)
+    assert read(NS, "estimate").ok and result().strategy == "probe"  # accepted, then no longer trusted
+    if tilt > 0:
+        assert status is Status.SUCCESS, error()
+        contact = py_trees.blackboard.Blackboard.get("/place_by_touch/contact")
+        assert contact.pads_agree is False and robot.loosened_with
+    else:
+        assert status is Status.FAILURE and error().code.value == "placement_unconfirmed" and "turned too little" in error().message
+        assert robot.opened_at is None and not robot.loosened_with
 
 
 def test_example_tree_never_retries_once_the_object_touched_the_table():

@@ -40,7 +40,7 @@ from place_skill.behaviours.slip_watch import SLIP_WINDOW, SlipWatch
 from place_skill.contact import ContactConfig, ContactDetector
 from place_skill.contact_point import contact_point, reaction
 from place_skill.errors import FailureCode
-from place_skill.ports import UNREAD, Contact
+from place_skill.ports import PROBE, UNREAD, Contact
 from place_skill.robot import MotionState
 
 PRESS_SPEED = 0.005  # m/s of the confirming press
@@ -192,8 +192,11 @@ class Descent:
             return self._end(contact=self._contact(q))
         dF = d.last_force_change
         if r.has_wrench and dF is not None and dF < -PRESS_FORCE:
-            if self._gone == 0 and self._wrist_only() and callable(getattr(r, "loosen_grip", None)):
-                return self._end(contact=self._contact(q, pads_agree=False))
+            if self._gone == 0 and callable(getattr(r, "loosen_grip", None)):
+                if self._wrist_only():
+                    return self._end(contact=self._contact(q, pads_agree=False))
+                if self._demote():
+                    return self._end(contact=self._contact(q, pads_agree=False))
             return self._end(code=FailureCode.SENSOR_INVALID,
                              message=f"implausible contact: the wrist's load dropped by {-dF:.1f} N but the pads did not agree "
                                      f"({d.describe()}): the fingers, not the object, may stand on the table")
@@ -222,6 +225,22 @@ class Descent:
         side landings of wrong estimates, which these do not have (a Cheez-It turned base down
         touched with the pads at +2.7 / +3.1 sigma, a probed shampoo at +1.8 / +0.4, measured)."""
         return bool(self.phase.config.wrist_only_contact) or self.phase.result().strategy in UNREAD
+
+    def _demote(self) -> bool:
+        """A trusted estimate whose press the pads do not confirm: where the run may probe
+        (``probe_on_low_confidence``), the estimate is no longer trusted and the run goes on as a
+        probe from this contact (True; ``PlaceResult.strategy`` becomes ``probe``): verify pivots
+        until a face lands flat and weighs it (base or side), a side is turned base down, the
+        release runs the loose-grip test first. Taking such a press as a contact of the accepted
+        estimate placed more but left boxes lying on a side with SUCCESS (Panda Cheez-It 1 and 7:
+        estimates 1.16-2.0 rad off met the table with a side, which verify found flat; docs/design.md
+        "A press the pads feel weakly"): the probe's weighing is what tells that side from the base."""
+        phase = self.phase
+        if not bool(phase.param("probe_on_low_confidence")) or phase.result().strategy in UNREAD:
+            return False
+        phase.result().strategy = PROBE
+        phase.logger.info("the pads did not confirm the press: the estimate is no longer trusted, the face is found by touch")
+        return True
 
     def _go_on(self, q: np.ndarray) -> Outcome | None:
         """Resume the descent for the rest of its travel from ``q`` (none left: no table contact)."""
