@@ -1960,10 +1960,13 @@ class _PropsTheObject(FakeRobot):
     ``push`` N of load along ``along_G`` until G has moved ``clears_after`` m horizontally from where
     it opened (None: the object follows the finger, it never clears)."""
 
-    def __init__(self, push: float, clears_after: float | None, along_G=(0.0, 1.0, 0.0), **kw):
+    def __init__(self, push: float, clears_after: float | None, along_G=(0.0, 1.0, 0.0), widens: float = 0.03, **kw):
         super().__init__(**kw)
         self.push, self.clears_after, self.along_G = push, clears_after, np.asarray(along_G, dtype=float)
-        self.opens, self.p_open = 0, None
+        self.opens, self.p_open, self.widens = 0, None, widens
+
+    def gripper_opening(self):
+        return self.opening + (self.widens if self.gripper_is_open() else 0.0)  # the open fingers clear it by widens / 2
 
     def open_gripper(self):
         super().open_gripper()
@@ -1982,22 +1985,24 @@ class _PropsTheObject(FakeRobot):
         return w
 
 
-@pytest.mark.parametrize("push, clears_after, along_G, outcome", [
-    (0.32, 0.004, (0.0, 1.0, 0.0), "placed"),
-    (0.32, None, (0.0, 1.0, 0.0), "follows"),
-    (0.32, 0.004, None, "on top"),
-    (0.60, 0.004, (0.0, 1.0, 0.0), "tipping"),
+@pytest.mark.parametrize("push, clears_after, along_G, widens, outcome", [
+    (0.32, 0.004, (0.0, 1.0, 0.0), 0.03, "placed"),
+    (0.32, 0.008, (0.0, 1.0, 0.0), 0.018, "too close"),  # clearance 9 mm: a 6 mm step cannot clear an 8 mm prop
+    (0.32, 0.004, (0.0, 1.0, 0.0), 0.012, "no room"),  # clearance 6 mm: 3 mm would be left, too short to step
+    (0.32, None, (0.0, 1.0, 0.0), 0.03, "follows"),
+    (0.32, 0.004, None, 0.03, "on top"),
+    (0.60, 0.004, (0.0, 1.0, 0.0), 0.03, "tipping"),
 ])
-def test_a_finger_propping_the_standing_object_is_stepped_off_before_the_retreat(push, clears_after, along_G, outcome):
+def test_a_finger_propping_the_standing_object_is_stepped_off_before_the_retreat(push, clears_after, along_G, widens, outcome):
     """Probed Cheez-Its 11, 14, 16 and 19 (docs/safety.md) stood but leaned on an open finger with
     0.35-0.51 N, and the retreat's clear-check failed them (``gripper_not_clear``). Now G steps
     sideways, away from the push, until it fades (at most SIDESTEP_MAX) and then retreats; an
     object that follows the finger (falling) or a push that is not sideways stops the arm with
     ``gripper_not_clear``, never a SUCCESS; a push above the staying limit (a third of W; the fake
     object weighs 1 N, so 0.32 N props it and 0.6 N tips it) ``object_dropped``."""
-    from place_skill.behaviours.step_clear import SIDESTEP_MAX
+    from place_skill.behaviours.step_clear import SIDESTEP_MARGIN, SIDESTEP_MAX
 
-    robot = _PropsTheObject(push, clears_after, theta=0.5, contact_height=CONTACT, force_noise=0.002)
+    robot = _PropsTheObject(push, clears_after, widens=widens, theta=0.5, contact_height=CONTACT, force_noise=0.002)
     if along_G is None:  # the push is along the table normal: a finger resting on the object's top
         robot.along_G = robot.kinematics.tcp_pose(robot.q)[:3, :3].T @ np.array([0.0, 0.0, -1.0])
     root = build(robot)
@@ -2013,6 +2018,8 @@ def test_a_finger_propping_the_standing_object_is_stepped_off_before_the_retreat
         assert e.code.value == "object_dropped" and "tipping" in e.message, e
     else:
         assert e.code.value == "gripper_not_clear" and e.phase == "release", e
-        assert ("after stepping" if outcome == "follows" else "not sideways") in e.message, e
+        why = {"follows": "after stepping", "too close": "after stepping", "no room": "too little"}.get(outcome, "not sideways")
+        assert why in e.message, e
     assert not result().success and robot.state is not MotionState.RUNNING and robot.traj is None
-    assert robot.sideways() <= (SIDESTEP_MAX + 0.002 if outcome == "follows" else 1e-3)  # stepped no further
+    step = {"follows": SIDESTEP_MAX, "too close": widens / 2 - SIDESTEP_MARGIN}.get(outcome, 0.0)
+    assert robot.sideways() <= step + 0.001  # stepped no further

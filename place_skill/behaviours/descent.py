@@ -11,7 +11,9 @@ agreeing (a thin object slides along its axis in the grasp and leaves their imag
 press is accepted as a contact of the wrist alone (``Contact.pads_agree`` False) if asked to
 (``wrist_only_contact``, off by default) and the robot can loosen its grip: the release's
 loose-grip test then tells the object standing on the table from the fingertips standing on it.
-Otherwise it is refused as implausible. A suspected contact whose force vanishes (a glitch) resumes the
+Where the run may probe (``probe_on_low_confidence``), an accepted estimate's unconfirmed press
+makes the run a probe from that contact (``_demote``: its landed face is weighed, a side turned
+base down). Otherwise it is refused as implausible. A suspected contact whose force vanishes (a glitch) resumes the
 descent, at most ``MAX_RESUMES`` times. A pad that loses its reading without a table contact
 (``Evidence.slip``) stops the descent and the object is estimated again, held still (SLIP_WINDOW
 frames, at least the detector's calibration samples): an estimate that is trusted and within

@@ -14,9 +14,10 @@ So before the retreat: while the open gripper feels a push above ``LEAN_FORCE``,
 ``SETTLE_TIME`` for it to fade (the box rocking back as the fingers let go); if it stays, move
 G horizontally away from the push (the wrist reads the load the finger carries, so the push on
 the finger points along its horizontal part reversed), at ``SIDESTEP_SPEED``, at most
-``SIDESTEP_MAX`` (less than the open gripper's clearance, so the other finger does not reach
-the box), and stop once the push has been below ``LEAN_FORCE`` for ``ALARM_FRAMES`` frames. A
-propped box then rocks back onto its base. A box that leans on the finger because it is falling
+``SIDESTEP_MAX`` (and ``SIDESTEP_MARGIN`` less than the open fingers' clearance of the object,
+so the other finger does not reach it; a step shorter than ``SIDESTEP_MIN`` is not tried), and
+stop once the push has been below ``LEAN_FORCE`` for ``ALARM_FRAMES`` frames. A propped box then
+rocks back onto its base. A box that leans on the finger because it is falling
 over follows the finger and keeps pushing (harder, as it tips further): the step ends with the
 push still there and the phase fails ``gripper_not_clear``, the arm stopped; a push that grows
 above the staying limit fails ``object_dropped`` as in the staying check. A push that is not
@@ -37,7 +38,9 @@ from motion.errors import MotionError
 from place_skill.errors import FailureCode, from_exception
 
 SETTLE_TIME = 0.6  # s the open gripper waits for a push to fade before stepping off it
-SIDESTEP_MAX = 0.01  # m: G's sideways step at most (the open TIAGo gripper clears a held box by >= 15 mm each side)
+SIDESTEP_MAX = 0.01  # m: G's sideways step at most (the open TIAGo gripper clears a 6 cm box by 15 mm each side)
+SIDESTEP_MARGIN = 0.003  # m the other finger keeps from the object at the step's end (the step stays this short of the clearance)
+SIDESTEP_MIN = 0.005  # m: a shorter step is not tried (TOPP-RA found no timing of a 3 mm line, measured)
 SIDESTEP_SPEED = 0.01  # m/s
 MIN_HORIZONTAL = 0.7  # share of the push that must be horizontal for a sidestep to make sense
 
@@ -83,8 +86,17 @@ class StepClear:
         if state is not None:
             return state
         return self.fail(FailureCode.GRIPPER_NOT_CLEAR, f"the open gripper still feels {size:.2f} N after stepping "
-                                                        f"{100 * SIDESTEP_MAX:.0f} mm off it: the object leans on a "
+                                                        f"{1000 * self._step_cap:.0f} mm off it: the object leans on a "
                                                         "finger; the arm stopped")
+
+    def _step_length(self) -> float:
+        """m G may step sideways: SIDESTEP_MAX, or less where the open fingers clear the object by less
+        (half of the opening now minus the width they held it at, less SIDESTEP_MARGIN); 0 when the
+        gripper reports no opening (the clearance is unknown)."""
+        now, held = self.robot.gripper_opening(), self._closed_at
+        if now is None or held is None:
+            return 0.0
+        return float(min(SIDESTEP_MAX, 0.5 * (now - held) - SIDESTEP_MARGIN))
 
     def _start_sidestep(self, q, push: np.ndarray, size: float) -> Status:
         horizontal = np.array([push[0], push[1], 0.0])
@@ -92,13 +104,17 @@ class StepClear:
             return self.fail(FailureCode.GRIPPER_NOT_CLEAR, f"the open gripper feels {size:.2f} N, not sideways "
                                                             f"({push[2]:+.2f} N vertical): a finger rests on the "
                                                             "object; the arm stopped")
+        step = self._step_length()
+        if step < SIDESTEP_MIN:
+            return self.fail(FailureCode.GRIPPER_NOT_CLEAR, f"the open gripper feels {size:.2f} N and its fingers clear the "
+                                                            "object too little to step off it; the arm stopped")
         direction = -horizontal / np.linalg.norm(horizontal)  # the finger is pushed along -load
         try:
             self._planning = "no sideways step off the object from here"
-            self.execute_planned(partial(cartesian_line, lock_lift=False), q, direction, SIDESTEP_MAX, SIDESTEP_SPEED)
+            self.execute_planned(partial(cartesian_line, lock_lift=False), q, direction, step, SIDESTEP_SPEED)
         except MotionError as exc:
             return self.fail(from_exception(exc), f"no sideways step off the object from here: {exc}")
-        self._stage, self._quiet = "sidestepping", 0
+        self._stage, self._quiet, self._step_cap = "sidestepping", 0, step
         self._step_from = self.robot.kinematics.tcp_pose(q)[:3, 3].copy()
         self.feedback_message = f"stepping off the object ({size:.2f} N on a finger)"
         return Status.RUNNING
