@@ -995,6 +995,27 @@ def test_a_probe_weighs_the_landed_object_and_holds_it_when_a_side_landed(along,
     assert robot.opened_at is None and robot.stops >= 1 and not r.success
 
 
+@pytest.mark.parametrize("along, above, standing", [(0.02, 0.08, True), (0.09, 0.02, False)])
+def test_a_face_that_landed_flat_at_once_is_weighed_after_a_turn_in_free_air(along, above, standing):
+    """Shampoo 16 and the demoted cuboid 1 on TIAGo (docs/safety.md) landed a face flat at the first
+    touch: the hand had not turned since the free-air reading, so one lifted weighing left the centre
+    of mass's height unknown (``placement_unconfirmed``, held). Now the lifted hand turns WEIGH_TURN in
+    free air, weighs again and turns back: the face's lengths come out as for a pivoted landing."""
+    robot = _Weighted(along, above, theta=0.5, contact_height=CONTACT, tilt=0.0)
+    root = build(robot, probe_on_low_confidence=True, retouch=False, max_reorientations=0)
+    status = tick_until_done(root, robot)
+    r = result()
+    assert r.strategy == "probe" and r.face_lengths is not None, error()
+    measured = np.array(r.face_lengths)  # (the fake presses the corner ~1 cm into its stiff table)
+    assert np.allclose(measured, [2 * along, 2 * above], atol=0.02), measured
+    assert (measured[0] < measured[1]) == standing
+    if standing:
+        assert status is Status.SUCCESS, error()
+        assert robot.opened_at is not None
+    else:
+        assert status is Status.FAILURE and error().code.value == "wrong_face" and robot.opened_at is None
+
+
 def test_a_weighing_that_is_not_one_object_at_rest_is_held():
     """A wrist offset of 0.1 N m during the weighing (a fault campaign's wrench spike gave a "143 cm"
     face): no centre of mass explains both readings, so the landing is not judged, the object
@@ -1561,19 +1582,16 @@ def test_an_estimate_whose_press_the_pads_do_not_confirm_goes_on_as_a_probe(tilt
     """Shampoo 0, 1, 7, 13, 15 on TIAGo (docs/safety.md): accepted estimates whose 8 N press the
     pads did not confirm were refused (``sensor_invalid``). With probing allowed the estimate is no
     longer trusted and the run goes on as a probe from that contact: the landed face is weighed
-    (base: placed after the loose-grip test); a face that lands flat at once cannot be weighed (the
-    hand did not turn) and is held, never opened: the Panda's side landings of wrong estimates
-    (docs/design.md "A press the pads feel weakly") were exactly such flat landings."""
+    (a face that lands flat at once after a turn in free air: the Panda's side landings of wrong
+    estimates, docs/design.md "A press the pads feel weakly", were such flat landings), and the
+    base is placed after the loose-grip test."""
     robot = _EstimatedSilentPads(theta=0.5, contact_height=CONTACT, tilt=tilt)
     status = tick_until_done(build(robot, retouch=False), robot)
     assert read(NS, "estimate").ok and result().strategy == "probe"  # accepted, then no longer trusted
-    if tilt > 0:
-        assert status is Status.SUCCESS, error()
-        contact = py_trees.blackboard.Blackboard.get("/place_by_touch/contact")
-        assert contact.pads_agree is False and robot.loosened_with
-    else:
-        assert status is Status.FAILURE and error().code.value == "placement_unconfirmed" and "turned too little" in error().message
-        assert robot.opened_at is None and not robot.loosened_with
+    assert status is Status.SUCCESS, error()
+    assert result().face_lengths is not None  # weighed
+    contact = py_trees.blackboard.Blackboard.get("/place_by_touch/contact")
+    assert contact.pads_agree is False and robot.loosened_with
 
 
 def test_example_tree_never_retries_once_the_object_touched_the_table():

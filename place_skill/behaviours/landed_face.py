@@ -5,7 +5,9 @@ The pads cannot see which face of a box larger than they are has landed. The rul
 no object model (docs/safety.md): *a box stands on its smaller face*. Where a pivot landed the
 face, the first-touch point P is one end of it, so with the centre of mass c the face is 2|c - P|
 long along the table and the object 2 (c's height above the table) tall above it; c comes from
-the wrist's free-air wrench at two orientations (``contact_point.weighed_centre``). A side is
+the wrist's free-air wrench at two orientations (``contact_point.weighed_centre``: the free air
+before the contact and the lifted landing; where the hand had not turned between them, a face
+landed flat at once, also the lifted hand turned by WEIGH_TURN in free air). A side is
 turned base down where it can be (``box_faces``, ``behaviours.reorient.TurnBaseDown``), else held
 (``wrong_face``). Uses the phase's ``contact``, ``_P0``, ``_n``, ``_table_z``, ``_plan``,
 ``_moves``, ``_tcp``, ``_o_G``, ``_dload`` and ``_done``.
@@ -20,11 +22,12 @@ from estimators.types import Estimate, frame_from_normal
 from estimators.types import Status as EstStatus
 from motion.descent import cartesian_line, descent_plan, retreat_plan
 from motion.errors import MotionError
+from motion.pivot import pivot_path
 from motion.rotation import Z
 from place_skill.behaviours.reorient import SOURCE as SIDE_LANDING
 from place_skill.box_faces import base_normal, turning_radius
 from place_skill.contact_point import weighed_centre
-from place_skill.errors import FailureCode
+from place_skill.errors import FailureCode, from_exception
 from place_skill.ports import PROBE
 from place_skill.robot import MotionState
 
@@ -42,6 +45,8 @@ WEIGH_SINGULAR = 0.03  # of the weight: the weighing's smallest singular value b
 WEIGH_AGREE = 0.05  # of the weight the two weighings' forces may differ (measured at the probe landings: <= 1 %)
 WEIGH_RESIDUAL = 0.005  # N m of torque the weighed centre may leave unexplained (measured: 0.3-1.4 mN m; a wrench
 # offset of 0.1 N m leaves ~50 mN m: a fault campaign's wrench spike during a weighing gave a "143 cm" face)
+WEIGH_TURN = np.radians(10.0)  # rad the hand turns in free air for a second weighing where it had turned too little
+WEIGH_TURN_RISE = 0.02  # m G rises during that turn (the lowering side of a face up to ~17 cm long stays off the table)
 MIN_FACE = 0.02  # m: a landed face shorter than this (the centre of mass above the corner) is no base
 TURN_CLEARANCE = 0.03  # m the turning box keeps above the table (TurnBaseDown: lifted before the turn)
 MAX_TURN_LIFT = 0.25  # m a side landing is lifted at most to be turned base down
@@ -55,7 +60,7 @@ class LandedFace:
         """Per-run state (from the phase's ``_start``)."""
         self._T_land: np.ndarray | None = None  # T_WG where a probe's face landed (_landed_face)
         self._weighs: list[np.ndarray] = []  # the free-air wrenches of a probe's weighing
-        self._weighed: tuple[np.ndarray, np.ndarray] | None = None  # (their mean, the wrist origin in G)
+        self._weighed: list[np.ndarray] = []  # their means: lifted at the landing's orientation (and turned, WEIGH_TURN)
         self._weigh_t0 = 0.0  # s: when the weighing's lift ended
         self._turn: tuple[Estimate, str] | None = None  # (base-down estimate, why) while lifting a side to turn it
         self._turn_height = np.inf  # m (W z) G must reach before the side landing can turn
@@ -69,7 +74,7 @@ class LandedFace:
         free-air one before the contact), lowers it back, and goes on only if the face is the base."""
         if self.result().strategy != PROBE:
             return self._done(0.0)
-        self._T_land, self._weighs = self._tcp(q).copy(), []
+        self._T_land, self._weighs, self._weighed = self._tcp(q).copy(), [], []
         return self._plan(retreat_plan, q, WEIGH_LIFT, WEIGH_SPEED,
                           then=self._moves("lifting the landed object to weigh it", "weigh_lift"))
 
@@ -77,6 +82,9 @@ class LandedFace:
         dload = self._dload(q, wrench)
         if dload < -self.config.force_limit:
             return self.fail(FailureCode.EXCESSIVE_FORCE, f"the wrist's load changed by {dload:.1f} N while weighing")
+        if self._stage in ("weigh_turn", "weigh_unturn") and -dload > LIFT_OFF:
+            return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"the object touched the table ({-dload:.2f} N) while the "
+                                                                "hand turned it in free air to weigh it; held")
         if self._stage != "weighing":
             state, why = self.robot.motion_state()
             if self._stage == "weigh_lower" and -dload >= LAND_FORCE:  # back on its face (the object may have
@@ -91,7 +99,9 @@ class LandedFace:
             if self._stage == "weigh_lower":
                 return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, "the weighed object did not meet the table again "
                                                                     f"within {100 * (WEIGH_LIFT + WEIGH_RETURN):.1f} cm; held")
-            self._stage, self._weigh_t0 = "weighing", self.robot.now()
+            if self._stage == "weigh_unturn":
+                return self._lower_weighed(q)
+            self._stage, self._weigh_t0, self._weighs = "weighing", self.robot.now(), []
         if self.robot.now() - self._weigh_t0 < WEIGH_SETTLE:
             self.feedback_message = "weighing the object in free air"
             return Status.RUNNING
@@ -101,19 +111,57 @@ class LandedFace:
         self._weighs.append(np.asarray(wrench, dtype=float))
         if len(self._weighs) < WEIGH_FRAMES:
             return Status.RUNNING
-        self._weighed = (np.mean(self._weighs, axis=0), self._o_G(q))
+        self._weighed.append(np.mean(self._weighs, axis=0))
+        if len(self._weighed) == 1 and self._weighing_fit(q)[1] < WEIGH_SINGULAR * self._weight():
+            return self._turn_to_weigh(q, +1)
+        if len(self._weighed) == 2:
+            return self._turn_to_weigh(q, -1)
+        return self._lower_weighed(q)
+
+    def _lower_weighed(self, q: np.ndarray) -> Status:
         return self._plan(descent_plan, q, WEIGH_LIFT + WEIGH_RETURN, WEIGH_SPEED,
                           then=self._moves("lowering the weighed object back onto its face", "weigh_lower"))
+
+    def _weight(self) -> float:
+        return float(np.linalg.norm(self._weighed[0][:3]))
+
+    def _weighing_fit(self, q: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """``weighed_centre`` of the free-air wrench before the contact and the weighings so far."""
+        o_G, free = self._o_G(q), np.asarray(self.contact.free_wrench, dtype=float)
+        return weighed_centre([(w[:3], w[3:], o_G) for w in [free, *self._weighed]])
+
+    def _turn_to_weigh(self, q: np.ndarray, sense: int) -> Status:
+        """The hand turned too little since the free-air reading (the face landed flat at once): turn
+        it WEIGH_TURN about the pivot's horizontal axis through the lifted P, the landed face's far
+        side going up (every point of the object stays above P's height, the hand rising
+        WEIGH_TURN_RISE), weigh again there, and turn back (``sense`` -1) before lowering."""
+        axis = -self._sense * self._n  # turning about +n lowers the +v side; the face lies on the lowered side
+        P = self._P0 + (WEIGH_LIFT if sense > 0 else WEIGH_LIFT + WEIGH_TURN_RISE) * Z
+
+        def plan(kinematics, q, P, axis):
+            return pivot_path(kinematics, q, P, axis, sense * WEIGH_TURN, self.config.pivot_speed,
+                              min_angle=WEIGH_TURN, rise=sense * WEIGH_TURN_RISE)
+
+        def failed(exc: Exception, q: np.ndarray, wrench: np.ndarray) -> Status:
+            if not isinstance(exc, MotionError):
+                raise exc
+            if sense > 0:
+                return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, "the hand turned too little between the two weighings "
+                                                                    "to locate the centre of mass, and cannot turn it in free "
+                                                                    f"air ({type(exc).__name__}: {exc}); held")
+            return self.fail(from_exception(exc), f"cannot turn the weighed object back ({exc}); held")
+
+        stage, what = ("weigh_turn", "turning the lifted object to weigh it again") if sense > 0 else \
+            ("weigh_unturn", "turning the weighed object back")
+        return self._plan(plan, q, P, axis, then=self._moves(what, stage), failed=failed)
 
     def _face_verdict(self, q: np.ndarray) -> Status:
         """Base or side, from the two lengths (:meth:`_landed_face`); held where it cannot tell. A
         side is turned base down where it can be (:meth:`_turn_base_down`)."""
-        lifted, o_G = self._weighed
-        free = np.asarray(self.contact.free_wrench, dtype=float)
-        c_G, s, left = weighed_centre([(free[:3], free[3:], o_G), (lifted[:3], lifted[3:], o_G)])
-        weight = float(np.linalg.norm(lifted[:3]))
-        before = float(np.linalg.norm(free[:3]))
-        if abs(weight - before) > WEIGH_AGREE * before or left > WEIGH_RESIDUAL:
+        c_G, s, left = self._weighing_fit(q)
+        weight = self._weight()
+        before = float(np.linalg.norm(np.asarray(self.contact.free_wrench, dtype=float)[:3]))
+        if any(abs(float(np.linalg.norm(w[:3])) - before) > WEIGH_AGREE * before for w in self._weighed) or left > WEIGH_RESIDUAL:
             return self.fail(FailureCode.PLACEMENT_UNCONFIRMED, f"the two weighings are not one object at rest ({weight:.2f} "
                                                                 f"against {before:.2f} N, {1000 * left:.1f} mN m of torque "
                                                                 "unexplained): cannot tell the landed face from a side; held")

@@ -213,7 +213,7 @@ class VerifyAndCorrect(LandedFace, PhaseBehaviour):
             return self._unloading(q, wrench)
         if self._stage == "return":
             return self._returning(q, wrench)
-        if self._stage in ("weigh_lift", "weighing", "weigh_lower"):
+        if self._stage in ("weigh_lift", "weighing", "weigh_turn", "weigh_unturn", "weigh_lower"):
             return self._weighing(q, wrench)
         if self._stage == "turn_lift":
             return self._lifting_to_turn(q, wrench)
