@@ -1594,6 +1594,28 @@ def test_an_estimate_whose_press_the_pads_do_not_confirm_goes_on_as_a_probe(tilt
     assert contact.pads_agree is False and robot.loosened_with
 
 
+@pytest.mark.parametrize("protrudes", [0.002, 0.024])
+def test_a_wrist_only_contact_at_the_fingertips_height_is_held(protrudes):
+    """Fault campaign episode 197 (docs/safety.md): a glue bottle held with the fingertips below it
+    pressed them into the table, the pads silent; probed from that press it was pivoted, weighed
+    and released lying, with SUCCESS. A wrist-only contact located less than FINGER_TOUCH below the
+    hand's lowest point is now held (``not_supported``) before the pivot; an object that reaches
+    24 mm below the fingers is placed as before."""
+    from motion.hand_geometry import lowest_point
+
+    probe = _EstimatedSilentPads(theta=0.5, contact_height=CONTACT)
+    T = probe.kinematics.tcp_pose(probe.q)
+    below_G = float(T[2, 3] - lowest_point(T, probe.kinematics.hand_points))  # the fingertips below G, at Q_PLACE
+    robot = _EstimatedSilentPads(theta=0.5, contact_height=CONTACT, tilt=0.3, edge_depth=below_G + protrudes)
+    status = tick_until_done(build(robot, retouch=False), robot)
+    if protrudes > 0.012:
+        assert status is Status.SUCCESS, error()
+        return
+    e = error()
+    assert status is Status.FAILURE and e.code.value == "not_supported" and e.phase == "verify" and "fingertips" in e.message, e
+    assert robot.opened_at is None and not result().success
+
+
 def test_example_tree_never_retries_once_the_object_touched_the_table():
     from place_skill.task_behaviours import CanRetry
 

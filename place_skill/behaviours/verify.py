@@ -67,6 +67,7 @@ PIVOT_CHUNK = np.radians(2.0)  # rad turned between two force corrections
 PIVOT_COMPLIANCE = 1e-4  # m the pivot point rises per N of table force above MEASURE_FORCE
 MAX_RISE = 0.0015  # m of correction per chunk at most
 PROBE_PIVOT = np.radians(50.0)  # rad a probe's pivot may turn the other way at least (_max_pivot)
+FINGER_TOUCH = 0.012  # m: a wrist-only contact located less far below the hand's lowest point may be the fingertips
 HAND_CLEARANCE = 0.004  # m the hand's lowest point keeps above the located contact while pivoting:
 # past it the palm or a finger would touch, which the wrist reads as the face landing (measured:
 # a palm corner met the table at 16.6 and 22.5 deg of a turn the wrong way, both read as landings)
@@ -284,6 +285,23 @@ class VerifyAndCorrect(LandedFace, PhaseBehaviour):
         self.execute(slide[1])
         return Status.RUNNING
 
+    def _fingers_at_table(self, q: np.ndarray) -> str | None:
+        """A contact of the wrist's press alone (``Contact.pads_agree`` False) whose located height
+        lies within FINGER_TOUCH of the hand's lowest point: the fingertips, not the object, may be
+        what stands on the table (the pads' silence says the object did not move in the hand).
+        Measured: a fault campaign's glue bottle (episode 197) pressed with its fingertips 0.4 mm
+        into the table, the object 4.9 mm above it, was pivoted, weighed and released lying; the
+        wrist-only contacts that placed had the table 24-84 mm below the fingertips, located within
+        5.3 mm. None without the hand's geometry (the release's loose-grip test still runs)."""
+        pts = self.robot.kinematics.hand_points
+        if self.contact.pads_agree or not len(pts):
+            return None
+        above = lowest_point(self._tcp(q), pts) - self._table_z
+        if above >= FINGER_TOUCH:
+            return None
+        return (f"the wrist's press alone, with the hand's lowest point {round(1000 * above, 1) + 0.0} mm above the "
+                f"located contact (< {1000 * FINGER_TOUCH:.0f}): the fingertips, not the object, may stand on the table; held")
+
     def _pressed(self, q: np.ndarray, dload: float) -> Status:
         """The press (and its slides) done: locate P and start (or resume) the pivot."""
         P = self._locate(self._reactions, q)
@@ -293,6 +311,8 @@ class VerifyAndCorrect(LandedFace, PhaseBehaviour):
             return self.fail(FailureCode.SENSOR_INVALID, "the table force at contact is too weak to locate the contact")
         if self._table_z is None:
             self._table_z = float(P[2])
+            if (why := self._fingers_at_table(q)) is not None:
+                return self.fail(FailureCode.NOT_SUPPORTED, why)
         r = self.result()
         if r.corrections >= self.config.max_corrections:
             return self.fail(FailureCode.TILT_UNCORRECTED, f"the face did not land flat in {r.corrections} correction(s)")
