@@ -65,7 +65,8 @@ class Contact:
     pads_agree: bool = True  # False: the wrist's press alone (the release must run its loose-grip test)
 
 
-PROBE = "probe"  # PlaceResult.strategy: the estimate was refused; the placing face is found by touch
+PROBE = "probe"  # PlaceResult.strategy: the estimate was refused (or its press not confirmed by the pads,
+# Descent._demote); the placing face is found by touch
 REORIENTED = "reoriented"  # ... a probe landed a side; placed again with its base turned down (TurnBaseDown)
 UNREAD = (PROBE, REORIENTED)  # the strategies whose object the run's estimator could not read
 

@@ -194,11 +194,8 @@ class Descent:
             return self._end(contact=self._contact(q))
         dF = d.last_force_change
         if r.has_wrench and dF is not None and dF < -PRESS_FORCE:
-            if self._gone == 0 and callable(getattr(r, "loosen_grip", None)):
-                if self._wrist_only():
-                    return self._end(contact=self._contact(q, pads_agree=False))
-                if self._demote():
-                    return self._end(contact=self._contact(q, pads_agree=False))
+            if self._gone == 0 and callable(getattr(r, "loosen_grip", None)) and (self._wrist_only() or self._demote()):
+                return self._end(contact=self._contact(q, pads_agree=False))
             return self._end(code=FailureCode.SENSOR_INVALID,
                              message=f"implausible contact: the wrist's load dropped by {-dF:.1f} N but the pads did not agree "
                                      f"({d.describe()}): the fingers, not the object, may stand on the table")
@@ -236,9 +233,10 @@ class Descent:
         release runs the loose-grip test first. Taking such a press as a contact of the accepted
         estimate placed more but left boxes lying on a side with SUCCESS (Panda Cheez-It 1 and 7:
         estimates 1.16-2.0 rad off met the table with a side, which verify found flat; docs/design.md
-        "A press the pads feel weakly"): the probe's weighing is what tells that side from the base."""
+        "A press the pads feel weakly"): the probe's weighing is what tells that side from the base.
+        Asked only after :meth:`_wrist_only` said no (so the run is not an UNREAD one already)."""
         phase = self.phase
-        if not bool(phase.param("probe_on_low_confidence")) or phase.result().strategy in UNREAD:
+        if not bool(phase.param("probe_on_low_confidence")):
             return False
         phase.result().strategy = PROBE
         phase.logger.info("the pads did not confirm the press: the estimate is no longer trusted, the face is found by touch")

@@ -198,7 +198,7 @@ class ReleaseAndRetract(Retouch, StepClear, PhaseBehaviour):
                 return Status.RUNNING
             self._begin_clearing()
         if self._stage in ("clearing", "sidestepping"):
-            if (status := self._clear(q, max(LEAN_FORCE, (self.weight or 0.0) / 3), LEAN_FORCE, ALARM_FRAMES)) is not None:
+            if (status := self._clear(q, self._lean_limit(), LEAN_FORCE, ALARM_FRAMES)) is not None:
                 return status
             self._stage = "leaving"
         if self._stage == "leaving":
@@ -343,13 +343,18 @@ class ReleaseAndRetract(Retouch, StepClear, PhaseBehaviour):
             return None
         if self._stage == "staying" and self._force is not None:
             lean = float(np.linalg.norm(self._force))  # tared: the open gripper holding nothing reads 0
-            if lean > max(LEAN_FORCE, self.weight / 3):
+            if lean > self._lean_limit():
                 return f"the object pushes on the open gripper with {lean:.2f} N: it is tipping"
         if self.weight - f < self.config.support_fraction * self.weight:
             return f"the wrist took {f:.2f} N of the object's {self.weight:.2f} N back while releasing: its support gave way"
         if self._open_force - f > self.config.drop_fraction * self.weight:
             return f"the object pushed the gripper up by {self._open_force - f:.2f} N while releasing: it is tipping"
         return None
+
+    def _lean_limit(self) -> float:
+        """N the open gripper may feel while the object stays (the staying check and the step clear):
+        LEAN_FORCE, or a third of W for a heavier object."""
+        return max(LEAN_FORCE, (self.weight or 0.0) / 3)
 
     def _not_clear(self) -> str | None:
         """While retreating: does something push on the open gripper (for ALARM_FRAMES frames)?
