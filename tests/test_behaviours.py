@@ -878,11 +878,13 @@ class _PadFilling(FakeRobot):
         return np.clip(img + 0.002 * self.rng.standard_normal(img.shape), 0, 1).astype(np.float32)
 
 
-def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True, probe: bool = False):
-    """A tree whose verify phase finds the face G's side, 0.3 rad away, where the arm cannot turn
-    beyond 0.1 rad (``pivot_path`` raises); the turn back (a pivot path without ``rise``) plans
-    unless ``turn_back_plannable`` is False. ``probe``: the estimate is refused (a pad-filling
-    patch) and probing is on. Returns (robot, root, the VerifyAndCorrect node)."""
+def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True, probe: bool = False,
+                      tilt: float = 0.3, tilt_sense: int = 1, **robot_kw):
+    """A tree whose verify phase finds the face ``tilt`` rad away (G's side for ``tilt_sense`` 1),
+    where the arm cannot turn G's side beyond 0.1 rad (``pivot_path`` raises); the turn back (a
+    pivot path without ``rise``) plans unless ``turn_back_plannable`` is False. ``probe``: the
+    estimate is refused (a pad-filling patch) and probing is on. Returns (robot, root, the
+    VerifyAndCorrect node); ``robot_kw`` go to the robot."""
     import place_skill.behaviours.verify as verify
     from motion.errors import IKNotConvergedError
     from motion.rotation import rotation_to_axis_angle
@@ -902,7 +904,7 @@ def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True, probe: bool
         return real(model, q, P, axis, *a, **kw)
 
     monkeypatch.setattr(verify, "pivot_path", limited)
-    robot = (_PadFilling if probe else FakeRobot)(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=1)
+    robot = (_PadFilling if probe else FakeRobot)(theta=0.5, contact_height=CONTACT, tilt=tilt, tilt_sense=tilt_sense, **robot_kw)
     root = build(robot, verify_contact=True, pivot_speed=0.6, probe_on_low_confidence=probe)
     node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
     return robot, root, node
@@ -934,6 +936,27 @@ def test_a_probe_whose_face_lies_beyond_reach_is_held_not_released_unverified(mo
     assert e.phase == "verify" and e.code.value == "tilt_uncorrected" and "probe" in e.message, e
     assert result().strategy == "probe" and not result().success
     assert robot.opened_at is None and robot.stops >= 1 and robot.traj is None
+
+
+@pytest.mark.parametrize("probe", [True, False])
+def test_the_way_back_turns_as_far_as_a_box_leaves_a_probe(monkeypatch, probe):
+    """After G's side turned ``turned`` rad and found no face, a probe's way back may turn past the
+    start by what a box's faces leave: they lie 90 deg apart about the pivot's axis, so the other
+    way has one within 90 deg less ``turned``, plus PROBE_SLIP for the object's lag in the grasp
+    (a shampoo touched at 49 deg and a Cheez-It were held at the 50 deg the way back had before,
+    measured; both placed with it). After an estimate the way back keeps ``max_pivot``. (The fake
+    arm cannot turn 50 deg the other way at its pose, so the rule is checked on the node.)"""
+    from place_skill.behaviours.verify import PROBE_SLIP
+
+    robot, root, node = _g_side_cut_short(monkeypatch, probe=probe)
+    tick_until_done(root, robot)
+    assert result().strategy == ("probe" if probe else "estimate"), error()
+    max_pivot = node.config.max_pivot
+    for turned in (0.1, max_pivot):
+        expected = max(max_pivot, np.pi / 2 - turned + PROBE_SLIP) if probe else max_pivot
+        assert node._max_pivot(turned) == pytest.approx(expected)
+    if probe:
+        assert node._max_pivot(max_pivot) > np.radians(50.0)  # past the old bound, also after a full G's side
 
 
 def _centre_in_G(robot: FakeRobot, along: float, above: float) -> np.ndarray:

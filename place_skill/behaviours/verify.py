@@ -66,7 +66,8 @@ WIGGLE_SPEED = 0.01  # m/s
 PIVOT_CHUNK = np.radians(2.0)  # rad turned between two force corrections
 PIVOT_COMPLIANCE = 1e-4  # m the pivot point rises per N of table force above MEASURE_FORCE
 MAX_RISE = 0.0015  # m of correction per chunk at most
-PROBE_PIVOT = np.radians(50.0)  # rad a probe's pivot may turn the other way at least (_max_pivot)
+PROBE_SLIP = np.radians(8.0)  # rad a held object may lag the hand over a probe's long way back (_max_pivot;
+# a shampoo turned 44 deg while the hand turned 50, measured)
 FINGER_TOUCH = 0.012  # m: a wrist-only contact located less far below the hand's lowest point may be the fingertips
 HAND_CLEARANCE = 0.004  # m the hand's lowest point keeps above the located contact while pivoting:
 # past it the palm or a finger would touch, which the wrist reads as the face landing (measured:
@@ -89,6 +90,7 @@ class VerifyAndCorrect(LandedFace, PhaseBehaviour):
         self._slide_back: np.ndarray | None = None  # the contact slide's way back, until it starts
         self._reactions = _reaction_log()  # the reaction frames of the press (and its slides)
         self._first_cut: str | None = None  # why G's side was given up short of its budget (hand, arm)
+        self._back = 0.0  # rad the way back may turn past the start (_max_pivot), set when it starts
         self._why_unverified = ""  # the reason a contact is passed on unverified after turning back
         self._start_landed_face()
         self._tactile_guard, self._wrench_guard = self.guards()
@@ -391,24 +393,27 @@ class VerifyAndCorrect(LandedFace, PhaseBehaviour):
         """m the next chunk raises the pivot point to bring the table force to MEASURE_FORCE."""
         return float(np.clip((-dload - MEASURE_FORCE) * PIVOT_COMPLIANCE, -MAX_RISE, MAX_RISE))
 
-    def _max_pivot(self) -> float:
-        """rad the pivot may turn the other way, after G's side found no face (G's side always
-        turns ``max_pivot``): ``max_pivot`` after an estimate (its error is small), at least
-        PROBE_PIVOT for a probe, whose hand-over tilt can be anything: about the pivot's axis one
-        of a box's faces always lies within 45 deg of the table, so if G's side found none within
-        ``max_pivot`` the other way has one within 90 deg minus that. (A Cheez-It touched at 43 deg
-        found no face within 34 deg either way; letting G's side turn 50 deg too lost two cuboids
-        whose base lay the other way, after a relocation on the long wrong way, measured.)"""
+    def _max_pivot(self, turned: float) -> float:
+        """rad the pivot may turn the other way (past the start), after G's side turned ``turned``
+        rad and found no face (G's side always turns at most ``max_pivot``): ``max_pivot`` after an
+        estimate (its error is small); for a probe, whose hand-over tilt can be anything, what a
+        box's faces leave: about the pivot's axis they lie 90 deg apart, so if G's side had none
+        within ``turned`` the other way has one within 90 deg minus that, plus PROBE_SLIP for the
+        object's lag in the grasp. (A Cheez-It touched at 43 deg found no face within 34 deg
+        either way; letting G's side turn 50 deg too lost two cuboids whose base lay the other way,
+        after a relocation on the long wrong way, measured.)"""
         if self.result().strategy == PROBE:
-            return max(self.config.max_pivot, PROBE_PIVOT)
+            return max(self.config.max_pivot, np.pi / 2 - turned + PROBE_SLIP)
         return self.config.max_pivot
 
     def _sense_spent(self, q: np.ndarray, sense: int, rise: float, why: str | None = None) -> Status:
         """No face landed turning this way (``why``; default: its budget is spent): after G's side,
         turn back past the start and as far the other way; after both, fail."""
         if sense > 0:
-            return self._pivot(q, -1, self._turned(q) + self._max_pivot(), rise)
-        why = why or f"pivoted {np.degrees(self._max_pivot()):.0f} deg"
+            turned = self._turned(q)
+            self._back = self._max_pivot(turned)
+            return self._pivot(q, -1, turned + self._back, rise)
+        why = why or f"pivoted {np.degrees(self._back):.0f} deg"
         if self._first_cut is not None:
             return self._return_to_contact(q, why)
         return self.fail(FailureCode.TILT_UNCORRECTED, f"no face landed turning either way ({why})")
