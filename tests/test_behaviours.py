@@ -1039,6 +1039,43 @@ def test_a_face_that_landed_flat_at_once_is_weighed_after_a_turn_in_free_air(alo
         assert status is Status.FAILURE and error().code.value == "wrong_face" and robot.opened_at is None
 
 
+@pytest.mark.parametrize("fault", ["turn unplannable", "turn back unplannable", "table touched"])
+def test_a_weighing_turn_that_fails_holds_the_object(monkeypatch, fault):
+    """The free-air weighing turn of a face that landed flat at once (the test above) fails: its
+    turn cannot be planned (``placement_unconfirmed``: one weighing cannot tell base from side),
+    the turn back cannot be planned (the planner's code), or the table carries the object during
+    the turn (``placement_unconfirmed``). Each holds the object: never released, the arm stopped."""
+    import place_skill.behaviours.landed_face as landed_face
+    from motion.errors import IKNotConvergedError
+
+    real = landed_face.pivot_path
+
+    def pivot(model, q, P, axis, angle, *a, **kw):
+        if (fault == "turn unplannable" and angle > 0) or (fault == "turn back unplannable" and angle < 0):
+            raise IKNotConvergedError("pivot: waypoint 1/2 out of reach", 0.01)
+        return real(model, q, P, axis, angle, *a, **kw)
+
+    monkeypatch.setattr(landed_face, "pivot_path", pivot)
+
+    class _Touches(_Weighted):
+        def wrench(self):
+            w = super().wrench()
+            if fault == "table touched" and w is not None and getattr(node, "_stage", None) == "weigh_turn":
+                w = 0.5 * w  # the table takes half the load as the hand turns
+            return w
+
+    robot = _Touches(0.02, 0.08, theta=0.5, contact_height=CONTACT, tilt=0.0)
+    root = build(robot, probe_on_low_confidence=True, retouch=False, max_reorientations=0)
+    node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
+    assert tick_until_done(root, robot) is Status.FAILURE
+    e = error()
+    code, words = {"turn unplannable": ("placement_unconfirmed", "cannot turn it in free air"),
+                   "turn back unplannable": ("ik_failed", "cannot turn the weighed object back"),
+                   "table touched": ("placement_unconfirmed", "touched the table")}[fault]
+    assert e.phase == "verify" and e.code.value == code and words in e.message, e
+    assert robot.opened_at is None and robot.stops >= 1 and robot.traj is None and not result().success
+
+
 def test_a_weighing_that_is_not_one_object_at_rest_is_held():
     """A wrist offset of 0.1 N m during the weighing (a fault campaign's wrench spike gave a "143 cm"
     face): no centre of mass explains both readings, so the landing is not judged, the object
@@ -2086,3 +2123,22 @@ def test_a_finger_propping_the_standing_object_is_stepped_off_before_the_retreat
     assert not result().success and robot.state is not MotionState.RUNNING and robot.traj is None
     step = {"follows": SIDESTEP_MAX, "too close": widens / 2 - SIDESTEP_MARGIN}.get(outcome, 0.0)
     assert robot.sideways() <= step + 0.001  # stepped no further
+
+
+def test_a_sideways_step_that_cannot_be_planned_stops_with_its_motion_code(monkeypatch):
+    """The finger props the object and no sideways line can be planned from here (IK): the phase
+    fails with the planner's code before any step or retreat, the arm stopped, never a SUCCESS."""
+    import place_skill.behaviours.step_clear as step_clear
+    from motion.errors import IKNotConvergedError
+
+    def unreachable(*a, **kw):
+        raise IKNotConvergedError("cartesian line: waypoint 1/4 out of reach", 0.01)
+
+    monkeypatch.setattr(step_clear, "cartesian_line", unreachable)
+    robot = _PropsTheObject(0.32, 0.004, theta=0.5, contact_height=CONTACT, force_noise=0.002)
+    assert tick_until_done(build(robot), robot) is Status.FAILURE
+    e = error()
+    assert e.phase == "release" and e.code.value == "ik_failed" and "sideways step" in e.message, e
+    assert not result().success and robot.state is not MotionState.RUNNING and robot.traj is None
+    assert robot.sideways() < 1e-3  # stepped nowhere
+    assert float(robot.kinematics.tcp_pose(robot.q)[2, 3]) - robot.p_open[2] < 0.005  # and did not retreat
