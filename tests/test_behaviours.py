@@ -878,13 +878,11 @@ class _PadFilling(FakeRobot):
         return np.clip(img + 0.002 * self.rng.standard_normal(img.shape), 0, 1).astype(np.float32)
 
 
-def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True, probe: bool = False,
-                      tilt: float = 0.3, tilt_sense: int = 1, **robot_kw):
-    """A tree whose verify phase finds the face ``tilt`` rad away (G's side for ``tilt_sense`` 1),
-    where the arm cannot turn G's side beyond 0.1 rad (``pivot_path`` raises); the turn back (a
-    pivot path without ``rise``) plans unless ``turn_back_plannable`` is False. ``probe``: the
-    estimate is refused (a pad-filling patch) and probing is on. Returns (robot, root, the
-    VerifyAndCorrect node); ``robot_kw`` go to the robot."""
+def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True, probe: bool = False):
+    """A tree whose verify phase finds the face G's side, 0.3 rad away, where the arm cannot turn
+    beyond 0.1 rad (``pivot_path`` raises); the turn back (a pivot path without ``rise``) plans
+    unless ``turn_back_plannable`` is False. ``probe``: the estimate is refused (a pad-filling
+    patch) and probing is on. Returns (robot, root, the VerifyAndCorrect node)."""
     import place_skill.behaviours.verify as verify
     from motion.errors import IKNotConvergedError
     from motion.rotation import rotation_to_axis_angle
@@ -904,7 +902,7 @@ def _g_side_cut_short(monkeypatch, turn_back_plannable: bool = True, probe: bool
         return real(model, q, P, axis, *a, **kw)
 
     monkeypatch.setattr(verify, "pivot_path", limited)
-    robot = (_PadFilling if probe else FakeRobot)(theta=0.5, contact_height=CONTACT, tilt=tilt, tilt_sense=tilt_sense, **robot_kw)
+    robot = (_PadFilling if probe else FakeRobot)(theta=0.5, contact_height=CONTACT, tilt=0.3, tilt_sense=1)
     root = build(robot, verify_contact=True, pivot_speed=0.6, probe_on_low_confidence=probe)
     node = next(n for n in root.iterate() if n.name == "VerifyAndCorrect")
     return robot, root, node
