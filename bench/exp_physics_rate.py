@@ -28,7 +28,7 @@ from sim_harness.world import SimConfig, SimWorld
 
 _ESTIMATORS: dict = {}  # models load once per process, as in the evaluation's workers
 _SOLVE_MULTI_SEED = ik.solve_multi_seed
-_LOCKED_FAILED = [0, 0.0]  # calls, CPU s: alignment IK with the lift locked that did not converge
+_LOCKED_FAILED = [0.0]  # CPU s of the alignment IK calls with the lift locked that did not converge
 
 
 def _timed_ik(model, q_current, R_target, p_target, seeds, options=ik.IKOptions()):
@@ -38,8 +38,7 @@ def _timed_ik(model, q_current, R_target, p_target, seeds, options=ik.IKOptions(
         return _SOLVE_MULTI_SEED(model, q_current, R_target, p_target, seeds, options)
     except ik.IKNotConvergedError:
         if model.lift_index is not None and model.lift_index in options.locked:
-            _LOCKED_FAILED[0] += 1
-            _LOCKED_FAILED[1] += time.process_time() - c0
+            _LOCKED_FAILED[0] += time.process_time() - c0
         raise
 
 
@@ -47,7 +46,7 @@ def run(obj: str, trial: int, time_step: float, robot: str) -> dict:
     profile = load_robot_profile(robot)
     spec = load_objects()[obj]
     plan = trial_plan(spec, trial, 0, profile.gripper.palm_clearance, trial_fingers(profile))
-    c0, ik0 = time.process_time(), _LOCKED_FAILED[1]
+    c0, ik0 = time.process_time(), _LOCKED_FAILED[0]
     world = SimWorld(SimConfig(time_step=time_step), seed=plan["episode_seed"], robot=robot)
     try:
         res, _ = run_episode(world, spec, evaluation_arm_poses(profile)[plan["arm_pose"]], plan["in_hand"],
@@ -55,7 +54,7 @@ def run(obj: str, trial: int, time_step: float, robot: str) -> dict:
     finally:
         world.close()
     return dict(outcome=(bool(res.success), res.failure_code), unsafe=bool(res.unsafe),
-                cpu=time.process_time() - c0, sim=res.sim_time, locked_failed=_LOCKED_FAILED[1] - ik0)
+                cpu=time.process_time() - c0, sim=res.sim_time, locked_failed=_LOCKED_FAILED[0] - ik0)
 
 
 def main() -> None:

@@ -1660,13 +1660,14 @@ def test_a_wrist_only_contact_at_the_fingertips_height_is_held(protrudes):
     hand's lowest point is now held (``not_supported``) before the pivot; an object that reaches
     24 mm below the fingers is placed as before."""
     from motion.hand_geometry import lowest_point
+    from place_skill.behaviours.verify import FINGER_TOUCH
 
     probe = _EstimatedSilentPads(theta=0.5, contact_height=CONTACT)
     T = probe.kinematics.tcp_pose(probe.q)
     below_G = float(T[2, 3] - lowest_point(T, probe.kinematics.hand_points))  # the fingertips below G, at Q_PLACE
     robot = _EstimatedSilentPads(theta=0.5, contact_height=CONTACT, tilt=0.3, edge_depth=below_G + protrudes)
     status = tick_until_done(build(robot, retouch=False), robot)
-    if protrudes > 0.012:
+    if protrudes > FINGER_TOUCH:
         assert status is Status.SUCCESS, error()
         return
     e = error()
